@@ -1,0 +1,345 @@
+"""The scheduler's input (`Problem`) and output (`Schedule`), and the schedule validator.
+
+A Problem is self-contained and JSON-serialisable (see the README's file format),
+so `heron solve problem.json` schedules any instance. Times are seconds.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from functools import cached_property
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, ValidationError, field_validator, model_validator
+
+from heron.agents import AgentKind
+from heron.errors import ProblemError, ScheduleError, closest_names
+from heron.io import format_validation_error, read_data_file
+from heron.model import Frozen
+from heron.tasks import find_cycle
+
+#: Tolerance of the validator, seconds: schedulers work in integer milliseconds.
+TIME_TOLERANCE = 2e-3
+
+
+class ProblemAgent(Frozen):
+    id: str = Field(min_length=1)
+    kind: AgentKind
+
+
+class ProblemTask(Frozen):
+    """A task: its duration per capable agent, where its work starts and ends, what it holds."""
+
+    id: str = Field(min_length=1)
+    duration: dict[str, float]
+    location: str | tuple[str, str] | None = None
+    resources: tuple[str, ...] = Field(
+        (), description="unary resources held for the whole task (an appliance, the knife)"
+    )
+
+    @field_validator("duration")
+    @classmethod
+    def _non_negative(cls, value: dict[str, float]) -> dict[str, float]:
+        for agent, seconds in value.items():
+            if seconds < 0:
+                raise ValueError(f"duration for agent {agent!r} is negative ({seconds})")
+        return value
+
+    @property
+    def start_location(self) -> str | None:
+        return self.location[0] if isinstance(self.location, tuple) else self.location
+
+    @property
+    def end_location(self) -> str | None:
+        return self.location[1] if isinstance(self.location, tuple) else self.location
+
+
+class AgentTravel(Frozen):
+    """Travel seconds of one agent: from its start pose, and between locations."""
+
+    from_start: dict[str, float] = {}
+    between: tuple[tuple[str, str, float], ...] = ()
+
+    @cached_property
+    def _pairs(self) -> dict[tuple[str, str], float]:
+        return {(a, b): t for a, b, t in self.between}
+
+    def time(self, origin: str | None, dest: str | None) -> float:
+        """Seconds from `origin` (None: the agent's start) to `dest`; unknown pairs are 0."""
+        if dest is None:
+            return 0.0
+        if origin is None:
+            return self.from_start.get(dest, 0.0)
+        if origin == dest:
+            return 0.0
+        return self._pairs.get((origin, dest), 0.0)
+
+
+class RunningTask(Frozen):
+    task: str
+    agent: str
+    remaining: float = Field(ge=0)
+
+
+class Problem(Frozen):
+    """Everything a scheduler needs, nothing more."""
+
+    agents: tuple[ProblemAgent, ...] = Field(min_length=1)
+    tasks: tuple[ProblemTask, ...]
+    deps: tuple[tuple[str, str], ...] = ()
+    travel: dict[str, AgentTravel] = {}
+    available_from: dict[str, float | None] = Field(
+        {}, description="seconds; null means the agent is never available"
+    )
+    now: float = Field(0.0, ge=0)
+    done: tuple[str, ...] = ()
+    running: tuple[RunningTask, ...] = ()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Problem:
+        agent_ids = [a.id for a in self.agents]
+        if len(set(agent_ids)) != len(agent_ids):
+            raise ValueError("agent ids must be unique")
+        task_ids = [t.id for t in self.tasks]
+        seen: set[str] = set()
+        for tid in task_ids:
+            if tid in seen:
+                raise ValueError(f"task id {tid!r} appears twice")
+            seen.add(tid)
+        for task in self.tasks:
+            for agent in task.duration:
+                if agent not in agent_ids:
+                    raise ValueError(
+                        f"task {task.id!r} has a duration for unknown agent {agent!r}; "
+                        f"agents: {', '.join(agent_ids)}"
+                    )
+        for a, b in self.deps:
+            for end in (a, b):
+                if end not in seen:
+                    raise ValueError(
+                        f"dependency [{a!r}, {b!r}] names unknown task {end!r}; "
+                        f"known: {closest_names(end, task_ids)}"
+                    )
+        cycle = find_cycle(task_ids, self.deps)
+        if cycle:
+            raise ValueError("dependencies form a cycle: " + " -> ".join([*cycle, cycle[0]]))
+        for key in (*self.travel, *self.available_from):
+            if key not in agent_ids:
+                raise ValueError(f"unknown agent {key!r} in travel/available_from")
+        for tid in self.done:
+            if tid not in seen:
+                raise ValueError(f"done task {tid!r} is not a task of the problem")
+        done = set(self.done)
+        for a, b in self.deps:
+            if b in done and a not in done:
+                raise ValueError(f"task {b!r} is done but its predecessor {a!r} is not")
+        for run in self.running:
+            if run.task not in seen or run.task in done:
+                raise ValueError(f"running task {run.task!r} is unknown or already done")
+            if run.agent not in self.task(run.task).duration:
+                raise ValueError(f"running task {run.task!r} is on {run.agent!r}, who cannot do it")
+            for a, b in self.deps:
+                if b == run.task and a not in done:
+                    raise ValueError(f"task {run.task!r} is running before its predecessor {a!r} is done")
+        if len({r.agent for r in self.running}) != len(self.running):
+            raise ValueError("an agent can run only one task at a time")
+        return self
+
+    @cached_property
+    def _task_by_id(self) -> dict[str, ProblemTask]:
+        return {t.id: t for t in self.tasks}
+
+    def task(self, task_id: str) -> ProblemTask:
+        return self._task_by_id[task_id]
+
+    def agent_ids(self) -> list[str]:
+        return [a.id for a in self.agents]
+
+    def kind_of(self, agent_id: str) -> AgentKind:
+        return next(a.kind for a in self.agents if a.id == agent_id)
+
+    def open_tasks(self) -> list[ProblemTask]:
+        """Tasks still to schedule: not done (running ones included)."""
+        done = set(self.done)
+        return [t for t in self.tasks if t.id not in done]
+
+    def open_deps(self) -> list[tuple[str, str]]:
+        done = set(self.done)
+        return [(a, b) for a, b in self.deps if a not in done and b not in done]
+
+    def travel_time(self, agent: str, origin: str | None, dest: str | None) -> float:
+        table = self.travel.get(agent)
+        return 0.0 if table is None else table.time(origin, dest)
+
+    def has_travel(self, agent: str) -> bool:
+        table = self.travel.get(agent)
+        return table is not None and (bool(table.between) or any(table.from_start.values()))
+
+    def ready_time(self, agent: str) -> float | None:
+        """When the agent can start working: max(now, available_from); None if never."""
+        if agent in self.available_from and self.available_from[agent] is None:
+            return None
+        return max(self.now, self.available_from.get(agent) or 0.0)
+
+    def running_on(self, agent: str) -> RunningTask | None:
+        return next((r for r in self.running if r.agent == agent), None)
+
+    def to_json(self) -> str:
+        return self.model_dump_json(indent=2, exclude_defaults=True)
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read a Problem file; every error names the offending item."""
+    data = read_data_file(path)
+    if not isinstance(data, dict):
+        raise ProblemError(f"{path}: a problem file must hold a JSON object")
+    try:
+        return Problem.model_validate(data)
+    except ValidationError as exc:
+        raise ProblemError(format_validation_error(exc, f"invalid problem {path}")) from None
+
+
+Status = Literal["OPTIMAL", "FEASIBLE", "INFEASIBLE", "UNKNOWN"]
+
+
+class Entry(Frozen):
+    """One task on one agent. `travel` is the moving just before `start`."""
+
+    task: str
+    agent: str
+    start: float
+    end: float
+    travel: float = 0.0
+
+
+class Schedule(Frozen):
+    """A scheduler's answer; INFEASIBLE and UNKNOWN schedules carry a `reason`."""
+
+    status: Status
+    makespan: float | None = None
+    lower_bound: float | None = None
+    solve_seconds: float = 0.0
+    solver: str
+    entries: tuple[Entry, ...] = ()
+    reason: str | None = None
+
+    @property
+    def has_solution(self) -> bool:
+        return self.status in ("OPTIMAL", "FEASIBLE")
+
+    @property
+    def gap(self) -> float | None:
+        """Relative gap between makespan and lower bound (0 when proven optimal)."""
+        if self.makespan is None or self.lower_bound is None or self.makespan <= 0:
+            return None
+        return max(0.0, (self.makespan - self.lower_bound) / self.makespan)
+
+    def by_agent(self) -> dict[str, list[Entry]]:
+        out: dict[str, list[Entry]] = {}
+        for e in sorted(self.entries, key=lambda e: (e.start, e.task)):
+            out.setdefault(e.agent, []).append(e)
+        return out
+
+    def entry(self, task: str) -> Entry:
+        return next(e for e in self.entries if e.task == task)
+
+    def to_dict(self) -> dict:
+        data = self.model_dump(exclude_none=True)
+        data["entries"] = [e.model_dump() for e in sorted(self.entries, key=lambda e: (e.start, e.task))]
+        return data
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2)
+
+
+def schedule_violations(problem: Problem, schedule: Schedule) -> list[str]:
+    """Every rule of `problem` that `schedule` breaks, as readable sentences."""
+    if not schedule.has_solution:
+        return []
+    tol = TIME_TOLERANCE
+    out: list[str] = []
+    open_ids = {t.id for t in problem.open_tasks()}
+    counts: dict[str, int] = {}
+    for e in schedule.entries:
+        counts[e.task] = counts.get(e.task, 0) + 1
+    for tid in sorted(open_ids):
+        if counts.get(tid, 0) != 1:
+            out.append(f"task {tid!r} is scheduled {counts.get(tid, 0)} times (must be once)")
+    for tid in sorted(set(counts) - open_ids):
+        out.append(f"task {tid!r} is not an open task of the problem")
+    entries = {e.task: e for e in schedule.entries if e.task in open_ids}
+    running = {r.task: r for r in problem.running}
+    for e in entries.values():
+        task = problem.task(e.task)
+        if e.agent not in task.duration:
+            out.append(f"task {e.task!r} is on {e.agent!r}, who cannot do it")
+            continue
+        want = running[e.task].remaining if e.task in running else task.duration[e.agent]
+        if abs((e.end - e.start) - want) > tol + 1e-6 * want:
+            out.append(f"task {e.task!r} lasts {e.end - e.start:.3f} s on {e.agent!r}, not {want:.3f} s")
+        if e.travel < -tol:
+            out.append(f"task {e.task!r} has negative travel {e.travel}")
+        if e.task in running:
+            run = running[e.task]
+            if e.agent != run.agent or abs(e.start - problem.now) > tol:
+                out.append(f"running task {e.task!r} must stay on {run.agent!r} from now={problem.now}")
+        ready = problem.ready_time(e.agent)
+        if ready is None:
+            out.append(f"task {e.task!r} is on {e.agent!r}, who is never available")
+        elif e.task not in running and e.start - e.travel < ready - tol:
+            out.append(
+                f"task {e.task!r} starts (with travel) at {e.start - e.travel:.3f} s, before "
+                f"{e.agent!r} is available at {ready:.3f} s"
+            )
+    for a, b in problem.open_deps():
+        if a in entries and b in entries and entries[a].end > entries[b].start + tol:
+            out.append(
+                f"dependency {a!r} -> {b!r} broken: {a} ends at {entries[a].end:.3f} s, "
+                f"{b} starts at {entries[b].start:.3f} s"
+            )
+    for agent, seq in schedule.by_agent().items():
+        seq = [e for e in seq if e.task in entries]
+        prev_loc: str | None = None
+        prev_end: float | None = None
+        run = problem.running_on(agent)
+        if run is not None and (not seq or seq[0].task != run.task):
+            out.append(f"{agent!r} must continue its running task {run.task!r} first")
+        for e in seq:
+            task = problem.task(e.task)
+            need = problem.travel_time(agent, prev_loc, task.start_location)
+            if e.task not in running and e.travel + tol < need:
+                out.append(
+                    f"{agent!r} needs {need:.3f} s to reach {e.task!r} but the schedule allows "
+                    f"{e.travel:.3f} s"
+                )
+            if prev_end is not None and prev_end + e.travel > e.start + tol:
+                out.append(
+                    f"{agent!r}: {e.task!r} starts at {e.start:.3f} s, before the previous task "
+                    f"ends ({prev_end:.3f} s) plus travel ({e.travel:.3f} s)"
+                )
+            prev_loc, prev_end = task.end_location, e.end
+    holders: dict[str, list[Entry]] = {}
+    for e in entries.values():
+        for res in problem.task(e.task).resources:
+            holders.setdefault(res, []).append(e)
+    for res, seq in holders.items():
+        seq.sort(key=lambda e: e.start)
+        for p, n in itertools.pairwise(seq):
+            if p.end > n.start + tol:
+                out.append(f"resource {res!r} is used by {p.task!r} and {n.task!r} at once")
+    if entries:
+        latest = max(e.end for e in entries.values())
+        if schedule.makespan is None or abs(schedule.makespan - latest) > tol:
+            out.append(f"makespan {schedule.makespan} is not the latest end {latest:.3f}")
+    return out
+
+
+def check_schedule(problem: Problem, schedule: Schedule) -> Schedule:
+    """Raise `ScheduleError` naming the first broken rules; return the schedule otherwise."""
+    problems = schedule_violations(problem, schedule)
+    if problems:
+        more = f" (+{len(problems) - 3} more)" if len(problems) > 3 else ""
+        raise ScheduleError(f"{schedule.solver} schedule is invalid: " + "; ".join(problems[:3]) + more)
+    return schedule
