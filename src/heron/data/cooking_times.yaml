@@ -1,0 +1,15 @@
+# Physical process time of Heat_<Obj>_by_<Rec> and Boil_<Obj>_by_<Rec>, seconds.
+# The first row whose object and receptacle match (or are "*") wins.
+# Values follow the paper's logs (Appendix G) where it gives them.
+- {verb: heat, object: Mug, by: Microwave, seconds: 60, note: "mug cake in the microwave (paper Task 2)"}
+- {verb: heat, object: Pot, by: StoveBurner, seconds: 900, note: "chicken stewed in a pot (paper Task 3)"}
+- {verb: heat, object: Pan, by: StoveBurner, seconds: 600, note: "grilling vegetables in a pan (paper Task 3)"}
+- {verb: boil, object: Pasta, by: Pot, seconds: 600, note: "boiling pasta (paper Task 4)"}
+- {verb: boil, object: Egg, by: Pot, seconds: 540, note: "hard-boiled egg"}
+- {verb: heat, object: Bread, by: Toaster, seconds: 120, note: "toast"}
+- {verb: heat, object: Mug, by: CoffeeMachine, seconds: 45, note: "brewing a cup of coffee"}
+- {verb: heat, object: Kettle, by: StoveBurner, seconds: 180, note: "boiling water"}
+- {verb: heat, object: "*", by: Microwave, seconds: 60, note: "default microwave heating"}
+- {verb: heat, object: "*", by: StoveBurner, seconds: 300, note: "default stove heating"}
+- {verb: boil, object: "*", by: "*", seconds: 600, note: "default boiling"}
+- {verb: heat, object: "*", by: "*", seconds: 120, note: "default heating"}

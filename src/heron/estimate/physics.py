@@ -1,0 +1,202 @@
+"""The default estimator: durations and capability computed from physics, not guessed.
+
+For each (sub-task, agent) it walks the verb's phases (`data/physics.yaml`):
+manipulation at a place (overhead + end-effector travel / speed + fine-tuning +
+gripper actuations + process time for a robot; hand times for a person), carrying
+between the task's start and end location (navigation on the reachable grid), and
+cooking (`data/cooking_times.yaml`). Capability is physics (the arm's reach) plus the
+rules of `data/capability_rules.yaml`. Travel between tasks goes into the Problem.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from heron.agents import AgentSpec, Team
+from heron.data_tables import data_table
+from heron.estimate import Estimate, Note
+from heron.estimate.navigation import NavGrid, navigation_time
+from heron.grounding import Grounding, default_work_area, ground_graph
+from heron.problem import AgentTravel, Problem, ProblemAgent, ProblemTask
+from heron.scene import Scene, SceneObject
+from heron.tasks import SubTask, TaskGraph
+
+#: Tasks that hold an appliance or the one knife for their whole duration.
+_RESOURCE_VERBS = {"heat", "boil", "slice"}
+
+
+def cooking_seconds(task: SubTask) -> tuple[float, str]:
+    """Process time of a Heat/Boil task from the data table, with the row's note."""
+    for row in data_table("cooking_times.yaml"):
+        if row["verb"] != task.verb:
+            continue
+        if row["object"] in ("*", task.obj) and row["by"] in ("*", task.target):
+            return float(row["seconds"]), str(row.get("note", ""))
+    return 0.0, "no cooking time known"
+
+
+def capability_rule(task: SubTask, agent: AgentSpec) -> str | None:
+    """The reason a data rule forbids `agent` this task, or None when allowed."""
+    for rule in data_table("capability_rules.yaml"):
+        if task.verb not in rule.get("verbs", [task.verb]):
+            continue
+        if agent.kind not in rule.get("kinds", [agent.kind]):
+            continue
+        objects = rule.get("objects")
+        if objects is not None and task.obj not in objects and task.target not in objects:
+            continue
+        return None if rule.get("allowed", True) else str(rule["reason"])
+    return None
+
+
+@dataclass
+class _Place:
+    """Where an agent stands to work on an object, and how far its hand must go."""
+
+    obj: SceneObject
+    grid_index: int
+    base_distance: float  # floor distance from the standing point to the object
+
+
+@dataclass
+class PhysicsEstimator:
+    """Deterministic physics estimates; `work_area` overrides the default CounterTop."""
+
+    work_area: str | None = None
+    tables: dict[str, Any] = field(default_factory=lambda: data_table("physics.yaml"))
+
+    def estimate(self, graph: TaskGraph, scene: Scene, team: Team) -> Estimate:
+        grid = NavGrid(scene)
+        wa = scene.get(self.work_area) if self.work_area else default_work_area(scene)
+        grounding = ground_graph(graph, scene, wa.id)
+        places: dict[str, _Place] = {}
+
+        def place(obj_id: str) -> _Place:
+            if obj_id not in places:
+                obj = scene.get(obj_id)
+                idx, dist = grid.nearest(obj.position.x, obj.position.z)
+                places[obj_id] = _Place(obj, idx, dist)
+            return places[obj_id]
+
+        notes: list[Note] = []
+        tasks: list[ProblemTask] = []
+        for task in graph.tasks:
+            g = grounding[task.id]
+            durations: dict[str, float] = {}
+            for agent in team.agents:
+                note = self._task_note(task, g, agent, place, grid)
+                notes.append(note)
+                if note.capable and note.seconds is not None:
+                    durations[agent.id] = round(note.seconds, 3)
+            resources = self._resources(task, g)
+            location: str | tuple[str, str] = g.start if g.start == g.end else (g.start, g.end)
+            tasks.append(ProblemTask(id=task.id, duration=durations, location=location, resources=resources))
+        locations = sorted({g.start for g in grounding.values()} | {g.end for g in grounding.values()})
+        travel = {a.id: self._travel(a, locations, place, grid) for a in team.agents}
+        problem = Problem(
+            agents=tuple(ProblemAgent(id=a.id, kind=a.kind) for a in team.agents),
+            tasks=tuple(tasks),
+            deps=graph.deps,
+            travel=travel,
+        )
+        return Estimate(
+            problem=problem,
+            notes=tuple(notes),
+            work_area=wa.id,
+            locations={tid: (g.start, g.end) for tid, g in grounding.items()},
+        )
+
+    @staticmethod
+    def _resources(task: SubTask, g: Grounding) -> tuple[str, ...]:
+        if task.verb in ("heat", "boil") and g.target:
+            return (g.target,)
+        if task.verb == "slice":
+            return ("Knife",)
+        return ()
+
+    def _travel(self, agent: AgentSpec, locations: list[str], place, grid: NavGrid) -> AgentTravel:
+        start = grid.start_index
+        from_start = {}
+        between = []
+        for dest in locations:
+            p = place(dest)
+            d, rot = grid.leg(start, p.grid_index, None, _xz(p.obj))
+            from_start[dest] = round(navigation_time(agent.base, d, rot), 3)
+            for origin in locations:
+                if origin == dest:
+                    continue
+                o = place(origin)
+                d, rot = grid.leg(o.grid_index, p.grid_index, _xz(o.obj), _xz(p.obj))
+                t = round(navigation_time(agent.base, d, rot), 3)
+                if t > 0:
+                    between.append((origin, dest, t))
+        return AgentTravel(from_start=from_start, between=tuple(between))
+
+    def _task_note(self, task: SubTask, g: Grounding, agent: AgentSpec, place, grid: NavGrid) -> Note:
+        forbidden = capability_rule(task, agent)
+        if forbidden:
+            return Note(task=task.id, agent=agent.id, capable=False, reason=f"rule: {forbidden}")
+        parts: list[tuple[str, float]] = []
+        for step in self.tables["verbs"][task.verb]:
+            phase = step["phase"]
+            if phase == "carry":
+                if g.start != g.end:
+                    a, b = place(g.start), place(g.end)
+                    d, rot = grid.leg(a.grid_index, b.grid_index, _xz(a.obj), _xz(b.obj))
+                    parts.append((f"carry {d:.2f} m, turn {rot:.0f} deg", navigation_time(agent.base, d, rot)))
+                continue
+            if phase == "cook":
+                seconds, why = cooking_seconds(task)
+                parts.append((f"cooking ({why})", seconds))
+                continue
+            at = g.start if step["at"] == "start" else g.end
+            # Grasping a thing where it lies is done on the thing, not on the receptacle holding it.
+            target = place(g.obj if (phase == "grasp" and at == g.start and task.verb == "pickup") else at)
+            seconds, problem = self._phase(phase, target, agent)
+            if problem:
+                return Note(task=task.id, agent=agent.id, capable=False, reason=f"physics: {problem}")
+            parts.append((f"{phase} at {target.obj.type}", seconds))
+        total = sum(s for _, s in parts)
+        within = "within reach" if agent.kind == "robot" else "a person can do it"
+        return Note(
+            task=task.id,
+            agent=agent.id,
+            capable=True,
+            reason=f"no rule forbids it; {within}",
+            seconds=total,
+            parts=tuple((label, round(s, 3)) for label, s in parts),
+        )
+
+    def _phase(self, phase: str, p: _Place, agent: AgentSpec) -> tuple[float, str | None]:
+        """Seconds of one manipulation phase, or a reason the agent cannot do it."""
+        if agent.kind == "human" or agent.arm is None:
+            seconds = agent.hand_times.get(phase, self.tables["human_phases"][phase])
+            return float(seconds), None
+        arm = agent.arm
+        spec = self.tables["robot_phases"][phase]
+        fixture = p.obj.type in self.tables["large_fixtures"]
+        horizontal = max(0.0, p.base_distance - arm.mount_forward)
+        if fixture:
+            horizontal = min(horizontal, float(self.tables["fixture_arm_travel"]))
+        vertical = p.obj.position.y - arm.mount_height
+        if not fixture and arm.reach_check != "none":
+            reach = horizontal if arm.reach_check == "horizontal" else math.hypot(horizontal, vertical)
+            if reach > arm.max_reach + 1e-9:
+                return 0.0, (
+                    f"{p.obj.id} is {reach:.2f} m from the arm where the base can stand "
+                    f"(max reach {arm.max_reach:.2f} m, {arm.reach_check} check)"
+                )
+        approach = max(horizontal - float(self.tables["ready_offset"]), float(self.tables["min_arm_travel"]))
+        travel = 2.0 * approach
+        seconds = travel / arm.end_effector_speed
+        seconds += arm.manipulation_overhead if spec["overhead"] else 0.0
+        seconds += arm.fine_tuning_time if spec["fine_tuning"] else 0.0
+        seconds += spec["gripper_open"] * arm.gripper_open_time + spec["gripper_close"] * arm.gripper_close_time
+        seconds += float(spec["process"])
+        return seconds, None
+
+
+def _xz(obj: SceneObject) -> tuple[float, float]:
+    return (obj.position.x, obj.position.z)

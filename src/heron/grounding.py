@@ -1,0 +1,139 @@
+"""Grounding phi(task) = (start location, end location) of each sub-task in a scene.
+
+Locations are scene object ids. Fetched things are gathered at the *work area*, a
+CounterTop (by default the one nearest the centre of the reachable floor). A
+sub-task's own duration covers the moving between its start and end location;
+moving between tasks is travel, which the scheduler minimises.
+"""
+
+from __future__ import annotations
+
+from heron.errors import SceneError
+from heron.model import Frozen
+from heron.scene import Scene, SceneObject
+from heron.tasks import SubTask, TaskGraph
+
+WORK_AREA_TYPE = "CounterTop"
+
+
+class Grounding(Frozen):
+    """Where a sub-task starts and ends, and which scene objects it acts on."""
+
+    start: str
+    end: str
+    obj: str
+    target: str | None = None
+
+
+def default_work_area(scene: Scene) -> SceneObject:
+    """The CounterTop nearest the centre of the reachable floor (or the agents' start)."""
+    counters = scene.of_type(WORK_AREA_TYPE) if scene.has_type(WORK_AREA_TYPE) else ()
+    if not counters:
+        raise SceneError(
+            f"scene {scene.name} has no {WORK_AREA_TYPE} to gather things on; pass a work area id"
+        )
+    if scene.reachable_positions:
+        n = len(scene.reachable_positions)
+        cx = sum(p.x for p in scene.reachable_positions) / n
+        cz = sum(p.z for p in scene.reachable_positions) / n
+    else:
+        cx, cz = scene.agent_start.x, scene.agent_start.z
+    return min(counters, key=lambda o: (o.position.floor_distance((cx, cz)), o.id))
+
+
+def _enclosed(scene: Scene, obj: SceneObject) -> bool:
+    return any(scene.get(p).openable for p in obj.parent_receptacles if _known(scene, p))
+
+
+def _known(scene: Scene, ref: str) -> bool:
+    try:
+        scene.get(ref)
+    except SceneError:
+        return False
+    return True
+
+
+def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -> dict[str, Grounding]:
+    """phi for every sub-task of the graph, binding each object type to one scene object."""
+    graph.check_in_scene(scene)
+    wa = scene.get(work_area) if work_area else default_work_area(scene)
+
+    def near_wa(o: SceneObject) -> float:
+        return o.position.floor_distance(wa.position)
+
+    fetched = {t.obj for t in graph.tasks if t.verb == "pickup"}
+    bound: dict[str, SceneObject] = {}
+    for type_name in sorted({name for t in graph.tasks for name in t.objects()}):
+        options = scene.of_type(type_name)
+        if type_name == WORK_AREA_TYPE:
+            bound[type_name] = wa
+        elif len(options) == 1:
+            bound[type_name] = options[0]
+        else:
+            bound[type_name] = min(options, key=lambda o: (_enclosed(scene, o), near_wa(o), o.id))
+    # A container that is opened holds what the graph fetches from it (the drawer with the knife).
+    for type_name in {t.obj for t in graph.tasks if t.verb in ("open", "close")}:
+        holders = {p for f in fetched for p in bound[f].parent_receptacles}
+        inside = [o for o in scene.of_type(type_name) if o.id in holders]
+        if inside:
+            bound[type_name] = min(inside, key=lambda o: (near_wa(o), o.id))
+    # Different things put on the same kind of fixture get different instances (two burners).
+    placement: dict[tuple[str, str], SceneObject] = {}
+    for target in {t.target for t in graph.tasks if t.verb in ("put_on", "put_in") and t.target}:
+        if target in fetched or target == WORK_AREA_TYPE:
+            continue
+        items = sorted({t.obj for t in graph.tasks if t.target == target and t.verb in ("put_on", "put_in")})
+        options = sorted(scene.of_type(target), key=lambda o: (near_wa(o), o.id))
+        for i, item in enumerate(items):
+            placement[(item, target)] = options[i % len(options)]
+
+    def where(type_name: str) -> str:
+        """Where an object is when a task starts: the work area once fetched."""
+        return wa.id if type_name in fetched else bound[type_name].id
+
+    out: dict[str, Grounding] = {}
+    for task in graph.tasks:
+        obj = bound[task.obj].id
+        target = bound[task.target].id if task.target else None
+        start = end = where(task.obj)
+        if task.verb == "pickup":
+            start, end = obj, wa.id
+        elif task.verb in ("put_in", "put_on"):
+            assert task.target is not None
+            if task.target in fetched or task.target == WORK_AREA_TYPE:
+                target = wa.id if task.target == WORK_AREA_TYPE else target
+                end = wa.id
+            else:
+                target = placement[(task.obj, task.target)].id
+                end = target
+        elif task.verb in ("open", "close", "toggle_on", "toggle_off"):
+            start = end = obj
+        elif task.verb in ("heat", "boil"):
+            assert task.target is not None
+            start = end = _cooking_place(graph, task, bound, placement, wa, fetched)
+            if task.target not in fetched:
+                target = start
+        out[task.id] = Grounding(start=start, end=end, obj=obj, target=target)
+    return out
+
+
+def _cooking_place(
+    graph: TaskGraph,
+    task: SubTask,
+    bound: dict[str, SceneObject],
+    placement: dict[tuple[str, str], SceneObject],
+    wa: SceneObject,
+    fetched: set[str],
+) -> str:
+    """Heat/Boil happen at the receptacle; a fetched pot is wherever it was put."""
+    assert task.target is not None
+    if (task.obj, task.target) in placement:
+        return placement[(task.obj, task.target)].id
+    if task.target not in fetched:
+        return bound[task.target].id
+    for other in graph.tasks:
+        if other.verb == "put_on" and other.obj == task.target and other.target:
+            if (other.obj, other.target) in placement:
+                return placement[(other.obj, other.target)].id
+            return bound[other.target].id
+    return wa.id

@@ -1,0 +1,260 @@
+"""The default scheduler: OR-Tools CP-SAT, exact, travel-aware, in integer milliseconds.
+
+Model: one optional interval per (task, capable agent), exactly one chosen;
+precedence; no overlap per agent; unary resources (an appliance, the knife) shared
+by everyone; availability; done tasks dropped and running tasks fixed. Where an
+agent has travel times, a circuit over its tasks orders them and each arc i -> j
+forces `start_j >= end_i + travel(end_loc_i, start_loc_j)`, so the optimiser picks
+the visiting order (the agent may drive ahead while it waits for a predecessor).
+
+Objective: minimise the makespan; then, with the makespan fixed at its optimum,
+improve balance between humans and robots and reduce agent switches along
+dependencies (weights `balance_weight`, `switch_weight`). A greedy schedule is the
+hint, and the answer if CP-SAT finds nothing in time.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import networkx as nx
+from ortools.sat.python import cp_model
+
+from heron.errors import SolverError
+from heron.problem import Entry, Problem, Schedule
+from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, sequence_travel
+from heron.schedule.greedy import greedy_entries
+
+MS = 1000
+#: Above this many tasks per agent, travel circuits are replaced by no-overlap only.
+MAX_CIRCUIT_TASKS = 120
+
+
+def ms(seconds: float) -> int:
+    return round(seconds * MS)
+
+
+@dataclass
+class CpSatScheduler:
+    name: str = "cpsat"
+    workers: int = 2
+    seed: int = 0
+    balance_weight: int = 1
+    switch_weight: int = 1
+    secondary_share: float = 0.3
+
+    def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
+        t0 = time.perf_counter()
+        reason = infeasibility_reason(problem)
+        if reason:
+            return infeasible(problem, self.name, reason)
+        open_tasks = problem.open_tasks()
+        lb = lower_bound(problem)
+        if not open_tasks:
+            return Schedule(status="OPTIMAL", makespan=problem.now, lower_bound=problem.now,
+                            solver=self.name, solve_seconds=time.perf_counter() - t0)
+        greedy = greedy_entries(problem)
+        hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
+        secondary = self.balance_weight > 0 or self.switch_weight > 0
+        first_limit = time_limit * (1.0 - self.secondary_share) if secondary else time_limit
+        model = _Model(problem, hint_entries, lb)
+        model.minimise_makespan()
+        status, solver = model.run(first_limit, self.workers, self.seed)
+        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            if status == cp_model.INFEASIBLE:
+                return infeasible(
+                    problem, self.name,
+                    "no schedule meets the precedence, availability and resource constraints together",
+                    time.perf_counter() - t0,
+                )
+            if status == cp_model.MODEL_INVALID:
+                raise SolverError(f"CP-SAT rejected the model: {model.model.Validate()}")
+            return self._fallback(problem, greedy, lb, t0, "time limit reached before CP-SAT found a schedule")
+        makespan_ms = int(solver.Value(model.makespan))
+        bound_ms = int(solver.BestObjectiveBound())
+        proven = status == cp_model.OPTIMAL
+        entries = model.entries(solver)
+        remaining = time_limit - (time.perf_counter() - t0)
+        if secondary and remaining > 0.01:
+            model.fix_makespan_and_refine(makespan_ms, self.balance_weight, self.switch_weight, entries)
+            status2, solver2 = model.run(remaining, self.workers, self.seed)
+            if status2 in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                entries = model.entries(solver2)
+        entries = sequence_travel(problem, entries)
+        bound = max(bound_ms / MS, lb)
+        makespan = makespan_ms / MS
+        return Schedule(
+            status="OPTIMAL" if proven else "FEASIBLE",
+            makespan=makespan,
+            lower_bound=round(makespan if proven else min(bound, makespan), 3),
+            solve_seconds=time.perf_counter() - t0,
+            solver=self.name,
+            entries=tuple(entries),
+        )
+
+    def _fallback(self, problem: Problem, greedy: list[Entry], lb: float, t0: float, why: str) -> Schedule:
+        makespan = max([problem.now, *(e.end for e in greedy)])
+        return Schedule(status="FEASIBLE", makespan=round(makespan, 3), lower_bound=round(lb, 3),
+                        solve_seconds=time.perf_counter() - t0, solver=self.name,
+                        entries=tuple(greedy), reason=f"{why}; returning the greedy schedule")
+
+
+class _Model:
+    """The CP-SAT model of one Problem; built once, re-solved for the secondary objective."""
+
+    def __init__(self, problem: Problem, hint: list[Entry], lb: float) -> None:
+        self.problem = problem
+        m = self.model = cp_model.CpModel()
+        tasks = problem.open_tasks()
+        self.task_ids = [t.id for t in tasks]
+        running = {r.task: r for r in problem.running}
+        now = ms(problem.now)
+        ready = {a: ms(r) for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
+        max_travel = {a: self._max_travel(a) for a in ready}
+        horizon = max(ready.values(), default=now) + sum(
+            max(ms(running[t.id].remaining) if t.id in running else ms(d) for d in t.duration.values())
+            + max((max_travel[a] for a in t.duration if a in ready), default=0)
+            for t in tasks
+        )
+        horizon = max(horizon, now, ms(lb)) + 1
+        self.start = {t: m.NewIntVar(now, horizon, f"s[{t}]") for t in self.task_ids}
+        self.end = {t: m.NewIntVar(now, horizon, f"e[{t}]") for t in self.task_ids}
+        self.x: dict[tuple[str, str], cp_model.IntVar] = {}
+        self.dur: dict[tuple[str, str], int] = {}
+        per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in ready}
+        per_resource: dict[str, list[cp_model.IntervalVar]] = {}
+        for task in tasks:
+            tid = task.id
+            lits = []
+            for agent, seconds in task.duration.items():
+                if agent not in ready:
+                    continue
+                d = ms(running[tid].remaining) if tid in running else ms(seconds)
+                lit = m.NewBoolVar(f"x[{tid},{agent}]")
+                iv = m.NewOptionalIntervalVar(self.start[tid], d, self.end[tid], lit, f"i[{tid},{agent}]")
+                self.x[tid, agent], self.dur[tid, agent] = lit, d
+                per_agent[agent].append(iv)
+                for res in task.resources:
+                    per_resource.setdefault(res, []).append(iv)
+                if tid not in running:
+                    m.Add(self.start[tid] >= ready[agent]).OnlyEnforceIf(lit)
+                lits.append(lit)
+            m.AddExactlyOne(lits)
+            if tid in running:
+                m.Add(self.x[tid, running[tid].agent] == 1)
+                m.Add(self.start[tid] == now)
+        for a, b in problem.open_deps():
+            m.Add(self.end[a] <= self.start[b])
+        for intervals in (*per_agent.values(), *per_resource.values()):
+            if len(intervals) > 1:
+                m.AddNoOverlap(intervals)
+        self._add_travel(ready)
+        self.makespan = m.NewIntVar(max(now, ms(lb) - 1), horizon, "makespan")
+        for t in self.task_ids:
+            m.Add(self.makespan >= self.end[t])
+        self._hint(hint)
+
+    def _max_travel(self, agent: str) -> int:
+        table = self.problem.travel.get(agent)
+        if table is None:
+            return 0
+        values = [t for *_, t in table.between] + list(table.from_start.values())
+        return ms(max(values, default=0.0))
+
+    def _add_travel(self, ready: dict[str, int]) -> None:
+        """Per agent with travel: a circuit over its optional tasks, arcs weighted by travel."""
+        p, m = self.problem, self.model
+        running = {r.task: r for r in p.running}
+        closure = None
+        for agent in ready:
+            if not p.has_travel(agent):
+                continue
+            mine = [t for t in self.task_ids if (t, agent) in self.x]
+            if not mine or len(mine) > MAX_CIRCUIT_TASKS:
+                continue
+            if closure is None:
+                g = nx.DiGraph()
+                g.add_nodes_from(self.task_ids)
+                g.add_edges_from(p.open_deps())
+                closure = nx.transitive_closure_dag(g)
+            node = {t: i + 1 for i, t in enumerate(mine)}
+            empty = m.NewBoolVar(f"empty[{agent}]")
+            arcs: list[tuple[int, int, cp_model.IntVar]] = [(0, 0, empty)]
+            for t in mine:
+                lit = self.x[t, agent]
+                m.AddImplication(lit, empty.Not())
+                arcs.append((node[t], node[t], lit.Not()))
+                first = m.NewBoolVar(f"first[{agent},{t}]")
+                last = m.NewBoolVar(f"last[{agent},{t}]")
+                arcs += [(0, node[t], first), (node[t], 0, last)]
+                travel = ms(p.travel_time(agent, None, p.task(t).start_location))
+                if t in running:
+                    m.Add(first == 1)
+                else:
+                    m.Add(self.start[t] >= ready[agent] + travel).OnlyEnforceIf(first)
+            for a in mine:
+                for b in mine:
+                    if a == b or closure.has_edge(b, a) or b in running:
+                        continue
+                    lit = m.NewBoolVar(f"arc[{agent},{a},{b}]")
+                    arcs.append((node[a], node[b], lit))
+                    gap = ms(p.travel_time(agent, p.task(a).end_location, p.task(b).start_location))
+                    m.Add(self.start[b] >= self.end[a] + gap).OnlyEnforceIf(lit)
+            m.AddCircuit(arcs)
+
+    def _hint(self, hint: list[Entry]) -> None:
+        by_task = {e.task: e for e in hint}
+        for tid in self.task_ids:
+            e = by_task.get(tid)
+            if e is None:
+                continue
+            self.model.AddHint(self.start[tid], ms(e.start))
+            for (t, agent), lit in self.x.items():
+                if t == tid:
+                    self.model.AddHint(lit, int(agent == e.agent))
+
+    def minimise_makespan(self) -> None:
+        self.model.Minimize(self.makespan)
+
+    def fix_makespan_and_refine(
+        self, makespan_ms: int, balance_weight: int, switch_weight: int, best: list[Entry]
+    ) -> None:
+        """Keep the makespan, then minimise imbalance (ms) and agent switches."""
+        m, p = self.model, self.problem
+        m.Add(self.makespan <= makespan_ms)
+        m.ClearHints()
+        self._hint(best)
+        busy: dict[str, cp_model.LinearExpr] = {}
+        for kind in ("human", "robot"):
+            terms = [self.dur[k] * lit for k, lit in self.x.items() if p.kind_of(k[1]) == kind]
+            busy[kind] = sum(terms) if terms else 0
+        terms = []
+        if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
+            imbalance = m.NewIntVar(0, makespan_ms * len(p.agents) + 1, "imbalance")
+            m.AddAbsEquality(imbalance, busy["human"] - busy["robot"])
+            terms.append(balance_weight * imbalance)
+        if switch_weight:
+            for a, b in p.open_deps():
+                sw = m.NewBoolVar(f"switch[{a},{b}]")
+                for agent in p.agent_ids():
+                    xa, xb = self.x.get((a, agent)), self.x.get((b, agent))
+                    if xa is not None:
+                        m.Add(sw >= xa - (xb if xb is not None else 0))
+                terms.append(switch_weight * MS * sw)
+        m.Minimize(sum(terms) if terms else 0)
+
+    def run(self, time_limit: float, workers: int, seed: int) -> tuple[int, cp_model.CpSolver]:
+        solver = cp_model.CpSolver()
+        solver.parameters.max_time_in_seconds = max(0.01, time_limit)
+        solver.parameters.num_workers = workers
+        solver.parameters.random_seed = seed
+        return solver.Solve(self.model), solver
+
+    def entries(self, solver: cp_model.CpSolver) -> list[Entry]:
+        out = []
+        for tid in self.task_ids:
+            agent = next(a for (t, a), lit in self.x.items() if t == tid and solver.Value(lit))
+            out.append(Entry(task=tid, agent=agent, start=solver.Value(self.start[tid]) / MS,
+                             end=solver.Value(self.end[tid]) / MS))
+        return out

@@ -1,0 +1,110 @@
+"""List scheduling: fast, always feasible when any schedule is, never optimal by promise.
+
+`greedy`: ready tasks by longest remaining chain first (topological order breaks
+ties), each to the capable agent that finishes it earliest, counting travel.
+`fifo`: the paper's "w/o MILP" ablation: the task that became ready first goes to
+the capable agent that is free first.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import networkx as nx
+
+from heron.problem import Entry, Problem, Schedule
+from heron.schedule.common import infeasibility_reason, infeasible, lower_bound
+
+
+@dataclass
+class GreedyScheduler:
+    fifo: bool = False
+
+    @property
+    def name(self) -> str:
+        return "fifo" if self.fifo else "greedy"
+
+    def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
+        t0 = time.perf_counter()
+        reason = infeasibility_reason(problem)
+        if reason:
+            return infeasible(problem, self.name, reason)
+        entries = greedy_entries(problem, fifo=self.fifo)
+        makespan = max([problem.now, *(e.end for e in entries)])
+        return Schedule(
+            status="FEASIBLE",
+            makespan=round(makespan, 3),
+            lower_bound=round(lower_bound(problem), 3),
+            solve_seconds=time.perf_counter() - t0,
+            solver=self.name,
+            entries=tuple(entries),
+        )
+
+
+def greedy_entries(problem: Problem, fifo: bool = False) -> list[Entry]:
+    """The list schedule itself (shared with CP-SAT, which uses it as a hint and fallback)."""
+    tasks = problem.open_tasks()
+    order = {t.id: i for i, t in enumerate(tasks)}
+    g = nx.DiGraph()
+    g.add_nodes_from(order)
+    g.add_edges_from(problem.open_deps())
+    tail: dict[str, float] = {}
+    for tid in reversed(list(nx.topological_sort(g))):
+        own = min(problem.task(tid).duration.values(), default=0.0)
+        tail[tid] = own + max((tail[s] for s in g.successors(tid)), default=0.0)
+    free: dict[str, float] = {}
+    where: dict[str, str | None] = {}
+    for a in problem.agent_ids():
+        ready = problem.ready_time(a)
+        if ready is not None:
+            free[a], where[a] = ready, None
+    finish: dict[str, float] = {}
+    resource_free: dict[str, float] = {}
+    entries: list[Entry] = []
+
+    def place(tid: str, agent: str, start: float, end: float, travel: float) -> None:
+        task = problem.task(tid)
+        entries.append(Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3),
+                             travel=round(travel, 3)))
+        finish[tid] = end
+        free[agent], where[agent] = end, task.end_location
+        for r in task.resources:
+            resource_free[r] = max(resource_free.get(r, 0.0), end)
+
+    for run in problem.running:
+        place(run.task, run.agent, problem.now, problem.now + run.remaining, 0.0)
+    indegree = {t: g.in_degree(t) for t in g}
+    ready_at = {t: problem.now for t, d in indegree.items() if d == 0}
+    for run in problem.running:
+        ready_at.pop(run.task, None)
+        for s in g.successors(run.task):
+            indegree[s] -= 1
+            if indegree[s] == 0:
+                ready_at[s] = finish[run.task]
+    while ready_at:
+        if fifo:
+            tid = min(ready_at, key=lambda t: (ready_at[t], order[t]))
+        else:
+            tid = min(ready_at, key=lambda t: (-tail[t], order[t]))
+        task = problem.task(tid)
+        earliest = max([ready_at.pop(tid), *(resource_free.get(r, 0.0) for r in task.resources)])
+        best: tuple[float, float, float, str] | None = None
+        for agent, dur in task.duration.items():
+            if agent not in free:
+                continue
+            travel = problem.travel_time(agent, where[agent], task.start_location)
+            start = max(free[agent] + travel, earliest)
+            key = (free[agent], start, start + dur) if fifo else (start + dur, start, free[agent])
+            if best is None or key < best[:3]:
+                best = (*key, agent)
+        assert best is not None  # infeasibility_reason rules out tasks nobody can do
+        agent = best[3]
+        travel = problem.travel_time(agent, where[agent], task.start_location)
+        start = max(free[agent] + travel, earliest)
+        place(tid, agent, start, start + task.duration[agent], travel)
+        for s in g.successors(tid):
+            indegree[s] -= 1
+            if indegree[s] == 0:
+                ready_at[s] = max(finish[p] for p in g.predecessors(s))
+    return entries
