@@ -104,9 +104,7 @@ class Team(Frozen):
         for agent in self.agents:
             if agent.id == agent_id:
                 return agent
-        raise AgentSpecError(
-            f"unknown agent {agent_id!r}; team has: {', '.join(a.id for a in self.agents)}"
-        )
+        raise AgentSpecError(f"unknown agent {agent_id!r}; team has: {', '.join(a.id for a in self.agents)}")
 
 
 def default_team() -> Team:

@@ -110,7 +110,7 @@ class Scene(Frozen):
         if not found:
             raise SceneError(
                 f"unknown object {type_name!r} in scene {self.name}; scene has: "
-                f"{closest_names(type_name, self.types(), limit=12)}"
+                f"{closest_names(type_name, self.types(), limit=100)}"
             )
         return found
 

@@ -89,9 +89,7 @@ class SubTask(Frozen):
             rest.pop(0)
         known = {"pickup", "put", "open", "close", "slice", "heat", "boil", "toggle_on", "toggle_off"}
         if verb not in known:
-            raise TaskError(
-                f"sub-task {name!r}: unknown verb {parts[0]!r}; allowed forms: {ALLOWED_FORMS}"
-            )
+            raise TaskError(f"sub-task {name!r}: unknown verb {parts[0]!r}; allowed forms: {ALLOWED_FORMS}")
         target: str | None = None
         if verb in _PREPOSITION:
             if len(rest) != 3 or rest[1].lower() not in _PREPOSITION[verb]:
@@ -124,7 +122,7 @@ class SubTask(Frozen):
             if not scene.has_type(type_name):
                 raise TaskError(
                     f"sub-task {self.id!r}: unknown object {type_name!r} in scene "
-                    f"{scene.name}; scene has: {closest_names(type_name, scene.types(), limit=12)}"
+                    f"{scene.name}; scene has: {closest_names(type_name, scene.types(), limit=100)}"
                 )
 
 
@@ -140,9 +138,7 @@ class TaskGraph(Frozen):
         seen: set[str] = set()
         for i in ids:
             if i in seen:
-                raise GraphError(
-                    f"sub-task {i!r} appears twice; add a suffix (_1, _2) to repeated actions"
-                )
+                raise GraphError(f"sub-task {i!r} appears twice; add a suffix (_1, _2) to repeated actions")
             seen.add(i)
         for a, b in self.deps:
             for end in (a, b):
@@ -156,7 +152,8 @@ class TaskGraph(Frozen):
         cycle = find_cycle(ids, self.deps)
         if cycle:
             raise GraphError(
-                "dependencies form a cycle: " + " -> ".join([*cycle, cycle[0]])
+                "dependencies form a cycle: "
+                + " -> ".join([*cycle, cycle[0]])
                 + "; remove one of these edges"
             )
         return self
@@ -182,9 +179,7 @@ class TaskGraph(Frozen):
             raise GraphError('a task graph must be a JSON object {"tasks": [...], "dependencies": [...]}')
         extra = set(data) - {"tasks", "dependencies"}
         if extra:
-            raise GraphError(
-                f"unknown key {sorted(extra)[0]!r} in task graph; allowed: tasks, dependencies"
-            )
+            raise GraphError(f"unknown key {sorted(extra)[0]!r} in task graph; allowed: tasks, dependencies")
         tasks = data.get("tasks")
         if not isinstance(tasks, list) or not tasks:
             raise GraphError("task graph needs a non-empty list 'tasks'")

@@ -145,7 +145,9 @@ class PhysicsEstimator:
                 if g.start != g.end:
                     a, b = place(g.start), place(g.end)
                     d, rot = grid.leg(a.grid_index, b.grid_index, _xz(a.obj), _xz(b.obj))
-                    parts.append((f"carry {d:.2f} m, turn {rot:.0f} deg", navigation_time(agent.base, d, rot)))
+                    parts.append(
+                        (f"carry {d:.2f} m, turn {rot:.0f} deg", navigation_time(agent.base, d, rot))
+                    )
                 continue
             if phase == "cook":
                 seconds, why = cooking_seconds(task)
@@ -193,7 +195,9 @@ class PhysicsEstimator:
         seconds = travel / arm.end_effector_speed
         seconds += arm.manipulation_overhead if spec["overhead"] else 0.0
         seconds += arm.fine_tuning_time if spec["fine_tuning"] else 0.0
-        seconds += spec["gripper_open"] * arm.gripper_open_time + spec["gripper_close"] * arm.gripper_close_time
+        seconds += (
+            spec["gripper_open"] * arm.gripper_open_time + spec["gripper_close"] * arm.gripper_close_time
+        )
         seconds += float(spec["process"])
         return seconds, None
 

@@ -52,8 +52,13 @@ class CpSatScheduler:
         open_tasks = problem.open_tasks()
         lb = lower_bound(problem)
         if not open_tasks:
-            return Schedule(status="OPTIMAL", makespan=problem.now, lower_bound=problem.now,
-                            solver=self.name, solve_seconds=time.perf_counter() - t0)
+            return Schedule(
+                status="OPTIMAL",
+                makespan=problem.now,
+                lower_bound=problem.now,
+                solver=self.name,
+                solve_seconds=time.perf_counter() - t0,
+            )
         greedy = greedy_entries(problem)
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
@@ -64,13 +69,16 @@ class CpSatScheduler:
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             if status == cp_model.INFEASIBLE:
                 return infeasible(
-                    problem, self.name,
+                    problem,
+                    self.name,
                     "no schedule meets the precedence, availability and resource constraints together",
                     time.perf_counter() - t0,
                 )
             if status == cp_model.MODEL_INVALID:
                 raise SolverError(f"CP-SAT rejected the model: {model.model.Validate()}")
-            return self._fallback(problem, greedy, lb, t0, "time limit reached before CP-SAT found a schedule")
+            return self._fallback(
+                problem, greedy, lb, t0, "time limit reached before CP-SAT found a schedule"
+            )
         makespan_ms = int(solver.Value(model.makespan))
         bound_ms = int(solver.BestObjectiveBound())
         proven = status == cp_model.OPTIMAL
@@ -95,9 +103,15 @@ class CpSatScheduler:
 
     def _fallback(self, problem: Problem, greedy: list[Entry], lb: float, t0: float, why: str) -> Schedule:
         makespan = max([problem.now, *(e.end for e in greedy)])
-        return Schedule(status="FEASIBLE", makespan=round(makespan, 3), lower_bound=round(lb, 3),
-                        solve_seconds=time.perf_counter() - t0, solver=self.name,
-                        entries=tuple(greedy), reason=f"{why}; returning the greedy schedule")
+        return Schedule(
+            status="FEASIBLE",
+            makespan=round(makespan, 3),
+            lower_bound=round(lb, 3),
+            solve_seconds=time.perf_counter() - t0,
+            solver=self.name,
+            entries=tuple(greedy),
+            reason=f"{why}; returning the greedy schedule",
+        )
 
 
 class _Model:
@@ -255,6 +269,12 @@ class _Model:
         out = []
         for tid in self.task_ids:
             agent = next(a for (t, a), lit in self.x.items() if t == tid and solver.Value(lit))
-            out.append(Entry(task=tid, agent=agent, start=solver.Value(self.start[tid]) / MS,
-                             end=solver.Value(self.end[tid]) / MS))
+            out.append(
+                Entry(
+                    task=tid,
+                    agent=agent,
+                    start=solver.Value(self.start[tid]) / MS,
+                    end=solver.Value(self.end[tid]) / MS,
+                )
+            )
         return out

@@ -65,8 +65,9 @@ def greedy_entries(problem: Problem, fifo: bool = False) -> list[Entry]:
 
     def place(tid: str, agent: str, start: float, end: float, travel: float) -> None:
         task = problem.task(tid)
-        entries.append(Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3),
-                             travel=round(travel, 3)))
+        entries.append(
+            Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3), travel=round(travel, 3))
+        )
         finish[tid] = end
         free[agent], where[agent] = end, task.end_location
         for r in task.resources:

@@ -1,0 +1,207 @@
+"""The `heron` command: a thin layer over the Python API (`heron.api`)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import ValidationError
+from rich.console import Console
+from rich.table import Table
+
+from heron import api
+from heron.errors import HeronError
+from heron.estimate import Estimate
+from heron.io import format_validation_error
+from heron.problem import Problem, Schedule, load_problem
+from heron.scene import bundled_scene_names, load_scene
+from heron.schedule import solve as solve_problem
+from heron.schedule import solver_names
+from heron.viz import gantt
+
+app = typer.Typer(
+    add_completion=False, no_args_is_help=True, help="HERON: human-robot collaboration planner."
+)
+scenes_app = typer.Typer(help="List the bundled kitchens, or show one.", invoke_without_command=True)
+app.add_typer(scenes_app, name="scenes")
+
+
+class _Out:
+    """Console on the current stdout; wide when it is not a terminal, so ids are never cut."""
+
+    def __getattr__(self, name: str):
+        width = None if sys.stdout.isatty() else 200
+        return getattr(Console(highlight=False, soft_wrap=True, width=width), name)
+
+
+out = _Out()
+
+SolverOpt = Annotated[str, typer.Option("--solver", help="cpsat | greedy | fifo (see the README)")]
+TimeOpt = Annotated[float, typer.Option("--time-limit", help="seconds the solver may use", min=0.001)]
+JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON instead of the table")]
+GanttOpt = Annotated[Path | None, typer.Option("--gantt", help="write a Gantt chart (PNG/SVG/PDF)")]
+
+
+def schedule_lines(schedule: Schedule, now: float = 0.0) -> list[str]:
+    """The schedule in the layout of the paper's logs."""
+    if not schedule.has_solution:
+        return [f"[Optimizer] No schedule (Status: {schedule.status}): {schedule.reason}"]
+    lines = [
+        f"[Optimizer] Solution found (Status: {schedule.status}, solver {schedule.solver}, "
+        f"{schedule.solve_seconds * 1000:.1f} ms)."
+    ]
+    lines.append(
+        f"--- Optimal Schedule (from t={now:.2f}s, Makespan: {schedule.makespan:.2f}s) ---"
+        if schedule.status == "OPTIMAL"
+        else f"--- Schedule (from t={now:.2f}s, Makespan: {schedule.makespan:.2f}s, "
+        f"lower bound {schedule.lower_bound:.2f}s) ---"
+    )
+    for e in sorted(schedule.entries, key=lambda e: (e.start, e.agent, e.task)):
+        travel = f"  (travel {e.travel:.2f}s)" if e.travel > 0 else ""
+        lines.append(f"- {e.task} | {e.agent} | {e.start:.2f} → {e.end:.2f}{travel}")
+    return lines
+
+
+def _print_schedule(schedule: Schedule, problem: Problem, as_json: bool, extra: dict | None = None) -> None:
+    if as_json:
+        payload = {**(extra or {}), "schedule": schedule.to_dict()} if extra else schedule.to_dict()
+        out.print_json(json.dumps(payload))
+        return
+    for line in schedule_lines(schedule, problem.now):
+        out.print(line, markup=False)
+
+
+def _explain(est: Estimate) -> None:
+    table = Table(title="Why each task may go to each agent", show_lines=False)
+    for col in ("task", "agent", "can?", "seconds", "why / where the time comes from"):
+        table.add_column(col)
+    for n in est.notes:
+        parts = " + ".join(f"{label} {s:.2f}s" for label, s in n.parts)
+        table.add_row(
+            n.task,
+            n.agent,
+            "yes" if n.capable else "no",
+            f"{n.seconds:.2f}" if n.seconds is not None else "-",
+            f"{n.reason}" + (f": {parts}" if parts else ""),
+        )
+    out.print(table)
+    out.print(f"work area: {est.work_area}", markup=False)
+
+
+@app.command()
+def plan(
+    graph: Annotated[Path, typer.Option("--graph", help="task graph JSON (the paper's format)")],
+    scene: Annotated[
+        str, typer.Option("--scene", help="bundled scene name or scene JSON path")
+    ] = "FloorPlan1",
+    agents: Annotated[Path | None, typer.Option("--agents", help="team file (JSON/YAML)")] = None,
+    solver: SolverOpt = "cpsat",
+    time_limit: TimeOpt = 10.0,
+    as_json: JsonOpt = False,
+    gantt_path: GanttOpt = None,
+    explain: Annotated[bool, typer.Option("--explain", help="say who may do what, and why")] = False,
+    work_area: Annotated[str | None, typer.Option("--work-area", help="CounterTop id to gather at")] = None,
+) -> None:
+    """Estimate a task graph in a scene with physics and schedule it."""
+    result = api.plan_graph(graph, scene, agents, solver=solver, time_limit=time_limit, work_area=work_area)
+    if explain and not as_json:
+        _explain(result.estimate)
+    _print_schedule(result.schedule, result.problem, as_json, extra=result.to_dict() if as_json else None)
+    _maybe_gantt(result.schedule, result.problem, gantt_path, as_json)
+    _exit_for(result.schedule)
+
+
+@app.command()
+def solve(
+    file: Annotated[Path, typer.Argument(help="problem JSON (format in the README)")],
+    solver: SolverOpt = "cpsat",
+    time_limit: TimeOpt = 10.0,
+    as_json: JsonOpt = False,
+    gantt_path: GanttOpt = None,
+) -> None:
+    """Schedule a Problem file."""
+    problem = load_problem(file)
+    schedule = solve_problem(problem, solver=solver, time_limit=time_limit)
+    _print_schedule(schedule, problem, as_json)
+    _maybe_gantt(schedule, problem, gantt_path, as_json)
+    _exit_for(schedule)
+
+
+def _maybe_gantt(schedule: Schedule, problem: Problem, path: Path | None, quiet: bool) -> None:
+    if path is None or not schedule.has_solution:
+        return
+    written = gantt(schedule, path, kinds={a.id: a.kind for a in problem.agents})
+    if not quiet:
+        out.print(f"Gantt chart written to {written}", markup=False)
+
+
+def _exit_for(schedule: Schedule) -> None:
+    if not schedule.has_solution:
+        raise typer.Exit(1)
+
+
+@scenes_app.callback()
+def scenes(ctx: typer.Context) -> None:
+    """List the bundled kitchens."""
+    if ctx.invoked_subcommand is not None:
+        return
+    table = Table(title="Bundled AI2-THOR kitchens")
+    for col in ("scene", "objects", "types", "grid points"):
+        table.add_column(col)
+    for name in bundled_scene_names():
+        s = load_scene(name)
+        table.add_row(name, str(len(s.objects)), str(len(s.types())), str(len(s.reachable_positions)))
+    out.print(table)
+
+
+@scenes_app.command("show")
+def scenes_show(name: Annotated[str, typer.Argument(help="scene name or path")]) -> None:
+    """List a scene's objects by type, with positions and flags."""
+    s = load_scene(name)
+    table = Table(title=f"{s.name}: {len(s.objects)} objects")
+    for col in ("type", "id", "x", "y", "z", "flags", "in"):
+        table.add_column(col)
+    for obj in sorted(s.objects, key=lambda o: (o.type, o.id)):
+        p = obj.position
+        table.add_row(
+            obj.type,
+            obj.id,
+            f"{p.x:.2f}",
+            f"{p.y:.2f}",
+            f"{p.z:.2f}",
+            ", ".join(obj.flags()),
+            ", ".join(r.split("|")[0] for r in obj.parent_receptacles),
+        )
+    out.print(table)
+
+
+def main() -> None:
+    """Entry point: HERON errors become one line on stderr and exit code 2."""
+    try:
+        code = app(standalone_mode=False)
+    except HeronError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except ValidationError as exc:
+        print(f"error: {format_validation_error(exc, 'invalid input')}", file=sys.stderr)
+        sys.exit(2)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        print("aborted", file=sys.stderr)
+        sys.exit(130)
+    except Exception as exc:  # click usage errors arrive here in non-standalone mode
+        import click
+
+        if isinstance(exc, click.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+    if isinstance(code, int) and code:
+        sys.exit(code)
+
+
+__all__ = ["app", "main", "schedule_lines", "solver_names"]

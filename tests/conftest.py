@@ -1,0 +1,67 @@
+"""Shared fixtures: the bundled FloorPlan1, a tiny synthetic corridor scene, the CLI runner."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from heron.scene import Scene, load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.fixture(scope="session")
+def fp1() -> Scene:
+    return load_scene("FloorPlan1")
+
+
+def corridor_scene(length_m: float = 3.0, extra: list[dict] | None = None, bend: bool = False) -> Scene:
+    """A straight corridor of grid points along x (optionally turning +z at the end), two counters."""
+    n = round(length_m / 0.25)
+    grid = [{"x": i * 0.25, "z": 0.0} for i in range(n + 1)]
+    if bend:
+        grid += [{"x": length_m, "z": j * 0.25} for j in range(1, n + 1)]
+    objects = [
+        {
+            "id": "CounterTop|+00.00|+00.90|-00.50",
+            "type": "CounterTop",
+            "position": {"x": 0.0, "y": 0.9, "z": -0.5},
+            "receptacle": True,
+        },
+        {
+            "id": "CounterTop|+03.00|+00.90|-00.50",
+            "type": "CounterTop",
+            "position": {"x": length_m, "y": 0.9, "z": -0.5},
+            "receptacle": True,
+        },
+        *(extra or []),
+    ]
+    return Scene.model_validate(
+        {
+            "scene": "Corridor",
+            "agent_start": {"x": 0.0, "y": 0.9, "z": 0.0},
+            "objects": objects,
+            "reachable_positions": grid,
+        }
+    )
+
+
+@pytest.fixture
+def run_cli(monkeypatch, capsys):
+    """Run `heron ARGS...` in-process; return (exit code, stdout, stderr)."""
+    from heron.cli import main
+
+    def run(*args: str) -> tuple[int, str, str]:
+        monkeypatch.setattr(sys, "argv", ["heron", *map(str, args)])
+        code = 0
+        try:
+            main()
+        except SystemExit as exc:
+            code = int(exc.code or 0)
+        captured = capsys.readouterr()
+        return code, captured.out, captured.err
+
+    return run

@@ -1,0 +1,120 @@
+import json
+
+import pytest
+
+from heron.cli import schedule_lines
+from heron.problem import Schedule, load_problem, schedule_violations
+from tests.conftest import EXAMPLES
+
+
+def test_solve_salad_problem_json_is_optimal_at_the_hand_worked_value(run_cli):
+    code, out, err = run_cli("solve", EXAMPLES / "salad_problem.json", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == "OPTIMAL"
+    assert data["makespan"] == pytest.approx(87.6)  # 6.4 + 3 x 25 + 6.2, see tests/scenarios.py
+    assert set(data) >= {"status", "makespan", "lower_bound", "solve_seconds", "solver", "entries"}
+    schedule = Schedule.model_validate(data)
+    assert schedule_violations(load_problem(EXAMPLES / "salad_problem.json"), schedule) == []
+
+
+@pytest.mark.parametrize("solver", ["cpsat", "greedy", "fifo"])
+def test_solve_table_lines_follow_the_paper_layout(run_cli, solver):
+    code, out, _ = run_cli("solve", EXAMPLES / "salad_problem.json", "--solver", solver)
+    assert code == 0
+    rows = [line for line in out.splitlines() if line.startswith("- ")]
+    assert len(rows) == 11
+    assert all(" | " in r and " → " in r for r in rows)
+    assert "Makespan:" in out
+
+
+def test_plan_from_graph_prints_a_valid_schedule_and_gantt(run_cli, tmp_path):
+    png = tmp_path / "g.png"
+    code, out, err = run_cli(
+        "plan", "--graph", EXAMPLES / "salad_graph.json", "--scene", "FloorPlan1", "--json", "--gantt", png
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data["tasks"]) == 11 and data["dependencies"]
+    from heron.api import plan_graph
+
+    plan = plan_graph(EXAMPLES / "salad_graph.json", "FloorPlan1")
+    assert data["schedule"]["makespan"] == pytest.approx(plan.schedule.makespan)
+    assert schedule_violations(plan.problem, Schedule.model_validate(data["schedule"])) == []
+    slices = [e for e in data["schedule"]["entries"] if e["task"].startswith("slice_")]
+    assert {e["agent"] for e in slices} == {"human"}
+    assert png.stat().st_size > 10_000
+
+
+def test_plan_explain_gives_reasons(run_cli):
+    code, out, _ = run_cli("plan", "--graph", EXAMPLES / "salad_graph.json", "--explain")
+    assert code == 0
+    assert "knife work" in out and "work area" in out
+
+
+def test_every_printed_schedule_is_valid():
+    from heron.api import plan_graph
+
+    plan = plan_graph(EXAMPLES / "salad_graph.json", "FloorPlan1")
+    assert schedule_violations(plan.problem, plan.schedule) == []
+    lines = schedule_lines(plan.schedule)
+    assert sum(1 for line in lines if line.startswith("- ")) == 11
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["plan", "--graph", EXAMPLES / "salad_graph.json", "--scene", "FloorPlan99"], "unknown scene"),
+        (["plan", "--graph", 'GRAPH:{"tasks": ["open_Oven"]}'], "unknown object 'Oven'"),
+        (["plan", "--graph", 'GRAPH:{"tasks": ["crack_Egg"]}'], "unknown verb 'crack'"),
+        (
+            [
+                "plan",
+                "--graph",
+                'GRAPH:{"tasks": ["pickup_Egg", "slice_Egg"], "dependencies": '
+                '[["pickup_Egg", "slice_Egg"], ["slice_Egg", "pickup_Egg"]]}',
+            ],
+            "cycle",
+        ),
+        (["plan", "--graph", 'GRAPH:{"tasks": ["pickup_Egg"], "deps": []}'], "unknown key 'deps'"),
+        (["plan", "--graph", 'GRAPH:{"tasks": ["pickup_Egg"'], "malformed JSON"),
+        (["solve", 'PROBLEM:{"agents": [{"id": "h", "kind": "human"}], "tasks": [], "x": 1}'], "unknown key"),
+        (
+            [
+                "solve",
+                'PROBLEM:{"agents": [{"id": "h", "kind": "human"}], "tasks": [{"id": "t", "duration": {}}]}',
+            ],
+            "no agent can do it",
+        ),
+        (["solve", "missing.json"], "file not found"),
+        (["solve", EXAMPLES / "salad_problem.json", "--solver", "gurobi"], "unknown solver 'gurobi'"),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_nonzero_exit(run_cli, tmp_path, args, fragment):
+    real = []
+    for a in args:
+        a = str(a)
+        if a.startswith(("GRAPH:", "PROBLEM:")):
+            kind, text = a.split(":", 1)
+            a = str(_write(tmp_path, f"{kind.lower()}.json", text))
+        real.append(a)
+    code, out, err = run_cli(*real)
+    assert code != 0
+    text = (err + out).strip()
+    assert fragment in text
+    assert "Traceback" not in text
+    assert len(text.splitlines()) == 1, text
+
+
+def test_scenes_listing_and_show(run_cli):
+    code, out, _ = run_cli("scenes")
+    assert code == 0 and "FloorPlan30" in out
+    code, out, _ = run_cli("scenes", "show", "FloorPlan1")
+    assert code == 0
+    assert "Knife|-01.70|+00.79|-00.22" in out and "pickupable" in out

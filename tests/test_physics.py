@@ -1,0 +1,127 @@
+import pytest
+
+from heron.agents import AgentSpec, ArmSpec, Team, default_human, default_robot, default_team
+from heron.estimate.physics import PhysicsEstimator
+from heron.tasks import TaskGraph
+from tests.conftest import corridor_scene
+
+APPLE_NEAR = {
+    "id": "Apple|+03.00|+00.90|+00.50",
+    "type": "Apple",
+    "pickupable": True,
+    "sliceable": True,
+    "position": {"x": 3.0, "y": 0.9, "z": 0.5},
+}
+APPLE_FAR = {
+    "id": "Apple|+03.00|+00.90|+00.90",
+    "type": "Apple",
+    "pickupable": True,
+    "sliceable": True,
+    "position": {"x": 3.0, "y": 0.9, "z": 0.9},
+}
+
+
+def notes_by(est):
+    return {(n.task, n.agent): n for n in est.notes}
+
+
+def test_robot_pickup_time_by_hand():
+    # Base stands at (3, 0); the apple is 0.5 m away, the arm readies 0.3 m out, so it
+    # approaches 0.2 m and retreats 0.2 m: 0.4 m / 0.25 m/s = 1.6 s. Grasp = overhead 2.0
+    # + 1.6 + fine-tuning 1.25 + open 0.7 + close 0.7 = 6.25 s.
+    # Carry from (3, 0) to the work area's point (0, 0): 3 m straight = 5.0 s, turning from
+    # facing the apple (+z) to the path (-x) 90 deg, then to the counter (-z) 90 deg:
+    # 180/120 = 1.5 s, plus 1.0 s overhead = 7.5 s.
+    # Release at the counter (a fixture, 0.5 m away): 0.4 m arm travel 1.6 s + 1.25 + 0.7 = 3.55 s.
+    scene = corridor_scene(3.0, extra=[APPLE_NEAR])
+    graph = TaskGraph.from_names(["pickup_Apple"], [])
+    est = PhysicsEstimator(work_area="CounterTop|+00.00|+00.90|-00.50").estimate(
+        graph, scene, Team(agents=(default_robot(),))
+    )
+    note = notes_by(est)[("pickup_Apple", "robot")]
+    assert note.capable
+    assert dict(note.parts)["grasp at Apple"] == pytest.approx(6.25)
+    assert note.seconds == pytest.approx(6.25 + 7.5 + 3.55)
+    assert est.problem.task("pickup_Apple").location == (
+        "Apple|+03.00|+00.90|+00.50",
+        "CounterTop|+00.00|+00.90|-00.50",
+    )
+
+
+def test_reach_rule_makes_far_objects_robot_incapable_and_is_configurable():
+    scene = corridor_scene(3.0, extra=[APPLE_FAR])
+    graph = TaskGraph.from_names(["pickup_Apple"], [])
+    est = PhysicsEstimator().estimate(graph, scene, default_team())
+    note = notes_by(est)[("pickup_Apple", "robot")]
+    assert not note.capable
+    assert "0.90 m" in note.reason and "max reach 0.80 m" in note.reason
+    assert "robot" not in est.problem.task("pickup_Apple").duration
+    assert notes_by(est)[("pickup_Apple", "human")].capable
+    long_arm = AgentSpec(id="robot", kind="robot", arm=ArmSpec(max_reach=1.0))
+    est = PhysicsEstimator().estimate(graph, scene, Team(agents=(long_arm,)))
+    assert notes_by(est)[("pickup_Apple", "robot")].capable
+    forward = AgentSpec(id="robot", kind="robot", arm=ArmSpec(mount_forward=0.2))
+    est = PhysicsEstimator().estimate(graph, scene, Team(agents=(forward,)))
+    assert notes_by(est)[("pickup_Apple", "robot")].capable
+
+
+def test_eggs_in_the_fridge_are_beyond_the_robots_reach_on_floorplan1(fp1):
+    est = PhysicsEstimator().estimate(TaskGraph.from_names(["pickup_Egg"], []), fp1, default_team())
+    note = notes_by(est)[("pickup_Egg", "robot")]
+    assert not note.capable and "physics:" in note.reason
+
+
+def test_knife_and_stove_rules_keep_work_with_the_human(fp1):
+    graph = TaskGraph.from_names(
+        [
+            "pickup_Mug",
+            "put_Mug_in_Microwave",
+            "Heat_Mug_by_Microwave",
+            "pickup_Tomato",
+            "slice_Tomato",
+            "toggle_on_StoveBurner",
+        ],
+        [
+            ["pickup_Mug", "put_Mug_in_Microwave"],
+            ["put_Mug_in_Microwave", "Heat_Mug_by_Microwave"],
+            ["pickup_Tomato", "slice_Tomato"],
+        ],
+    )
+    est = PhysicsEstimator().estimate(graph, fp1, default_team())
+    notes = notes_by(est)
+    for task in ("slice_Tomato", "Heat_Mug_by_Microwave", "toggle_on_StoveBurner"):
+        assert not notes[(task, "robot")].capable
+        assert notes[(task, "robot")].reason.startswith("rule:")
+        assert notes[(task, "human")].capable
+    heat = notes[("Heat_Mug_by_Microwave", "human")]
+    # press 1.0 + 60 s of microwave (data table) + press 1.0
+    assert heat.seconds == pytest.approx(62.0)
+    assert est.problem.task("Heat_Mug_by_Microwave").resources == ("Microwave|-00.24|+01.69|-02.53",)
+
+
+def test_human_hand_times_override(fp1):
+    quick = default_human().replace(hand_times={"cut": 10.0})
+    est = PhysicsEstimator().estimate(
+        TaskGraph.from_names(["pickup_Tomato", "slice_Tomato"], [["pickup_Tomato", "slice_Tomato"]]),
+        fp1,
+        Team(agents=(quick, default_robot())),
+    )
+    assert est.problem.task("slice_Tomato").duration == {"human": 10.0}
+
+
+def test_travel_table_is_filled_for_every_agent(fp1):
+    est = PhysicsEstimator().estimate(
+        TaskGraph.from_names(["pickup_Tomato", "pickup_Apple"], []), fp1, default_team()
+    )
+    for agent in ("human", "robot"):
+        table = est.problem.travel[agent]
+        assert set(table.from_start) == {
+            "Tomato|-00.39|+01.14|-00.81",
+            "Apple|-00.47|+01.15|+00.48",
+            est.work_area,
+        }
+        assert all(t > 0 for *_, t in table.between)
+    # The robot is slower than a walking person on every leg.
+    human = {(a, b): t for a, b, t in est.problem.travel["human"].between}
+    robot = {(a, b): t for a, b, t in est.problem.travel["robot"].between}
+    assert all(robot[k] > human[k] for k in human)

@@ -1,0 +1,42 @@
+import pytest
+
+from heron.problem import Problem, schedule_violations
+from heron.schedule import get_scheduler, solve, solver_names
+from tests.scenarios import HR, SCENARIOS
+
+EXACT = {"cpsat"}
+
+
+@pytest.mark.parametrize("solver", solver_names())
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=lambda s: s.name)
+def test_bank(solver, scenario):
+    schedule = get_scheduler(solver).solve(scenario.problem, time_limit=10)
+    assert schedule.has_solution
+    assert schedule_violations(scenario.problem, schedule) == []
+    if solver in EXACT:
+        assert schedule.status == "OPTIMAL"
+        assert schedule.makespan == pytest.approx(scenario.optimum, abs=1e-3), scenario.why
+    else:
+        assert schedule.makespan >= scenario.optimum - 1e-3, scenario.why
+    assert schedule.lower_bound is not None
+    assert schedule.lower_bound <= scenario.optimum + 1e-3
+
+
+@pytest.mark.parametrize("solver", solver_names())
+def test_infeasible_is_explained_in_one_line(solver):
+    nobody = Problem.model_validate({"agents": HR, "tasks": [{"id": "crack_Egg", "duration": {}}]})
+    s = solve(nobody, solver)
+    assert s.status == "INFEASIBLE"
+    assert "crack_Egg" in s.reason and "no agent can do it" in s.reason
+    never = Problem.model_validate(
+        {"agents": HR, "tasks": [{"id": "t", "duration": {"robot": 1}}], "available_from": {"robot": None}}
+    )
+    s = solve(never, solver)
+    assert s.status == "INFEASIBLE" and "'robot'" in s.reason and "never available" in s.reason
+
+
+def test_unknown_solver_lists_the_registry():
+    from heron.errors import SolverError
+
+    with pytest.raises(SolverError, match="available: cpsat"):
+        get_scheduler("gurobi")
