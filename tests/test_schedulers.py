@@ -4,7 +4,12 @@ from heron.problem import Problem, schedule_violations
 from heron.schedule import get_scheduler, solve, solver_names
 from tests.scenarios import HR, SCENARIOS
 
-EXACT = {"cpsat"}
+
+def exact(solver: str, problem: Problem) -> bool:
+    """CP-SAT is exact; the paper's MILP only where there is no travel (it folds travel in)."""
+    return solver == "cpsat" or (
+        solver == "milp" and not any(problem.has_travel(a) for a in problem.agent_ids())
+    )
 
 
 @pytest.mark.parametrize("solver", solver_names())
@@ -13,7 +18,7 @@ def test_bank(solver, scenario):
     schedule = get_scheduler(solver).solve(scenario.problem, time_limit=10)
     assert schedule.has_solution
     assert schedule_violations(scenario.problem, schedule) == []
-    if solver in EXACT:
+    if exact(solver, scenario.problem):
         assert schedule.status == "OPTIMAL"
         assert schedule.makespan == pytest.approx(scenario.optimum, abs=1e-3), scenario.why
     else:

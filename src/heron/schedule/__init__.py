@@ -52,7 +52,9 @@ def _load_builtin() -> None:
         return
     from heron.schedule.cpsat import CpSatScheduler
     from heron.schedule.greedy import GreedyScheduler
+    from heron.schedule.milp import MilpScheduler
 
     register("cpsat", CpSatScheduler)
+    register("milp", MilpScheduler)
     register("greedy", lambda: GreedyScheduler(fifo=False))
     register("fifo", lambda: GreedyScheduler(fifo=True))

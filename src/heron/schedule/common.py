@@ -33,8 +33,13 @@ def fastest(problem: Problem, task_id: str) -> float:
     return min(d for a, d in task.duration.items() if problem.ready_time(a) is not None)
 
 
-def lower_bound(problem: Problem) -> float:
-    """Critical path with fastest agents, and average load; both from the earliest ready time."""
+def lower_bound(problem: Problem, lp: bool = True) -> float:
+    """The best of three bounds on the makespan.
+
+    Critical path with each task's fastest capable agent; average load; and the LP
+    relaxation of the assignment (fractional tasks, every agent's load from its ready
+    time at most the makespan), which sees that human-only work piles up on humans.
+    """
     tasks = problem.open_tasks()
     if not tasks:
         return problem.now
@@ -58,7 +63,49 @@ def lower_bound(problem: Problem) -> float:
     busy = sum(fastest(problem, t.id) for t in tasks)
     usable = [(r, a) for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None]
     load = (busy + sum(r for r, _ in usable)) / max(1, len(usable))
-    return max(path, load, problem.now)
+    return max(path, load, assignment_lp_bound(problem) if lp else 0.0, problem.now)
+
+
+def assignment_lp_bound(problem: Problem) -> float:
+    """min C s.t. each task split over capable agents, ready_a + load_a <= C (HiGHS via scipy)."""
+    import numpy as np
+    from scipy.optimize import linprog
+    from scipy.sparse import coo_matrix
+
+    running = {r.task: r for r in problem.running}
+    agents = [a for a in problem.agent_ids() if problem.ready_time(a) is not None]
+    col = {a: i for i, a in enumerate(agents)}
+    var: list[tuple[str, str, float]] = []
+    for task in problem.open_tasks():
+        if task.id in running:
+            run = running[task.id]
+            var.append((task.id, run.agent, run.remaining))
+            continue
+        var += [(task.id, a, d) for a, d in task.duration.items() if a in col]
+    if not var:
+        return problem.now
+    n = len(var) + 1  # last column: C
+    task_row = {t: i for i, t in enumerate(dict.fromkeys(t for t, _, _ in var))}
+    eq = coo_matrix(
+        ([1.0] * len(var), ([task_row[t] for t, _, _ in var], range(len(var)))), shape=(len(task_row), n)
+    )
+    rows = [col[a] for _, a, _ in var] + list(range(len(agents)))
+    cols = list(range(len(var))) + [n - 1] * len(agents)
+    vals = [d for _, _, d in var] + [-1.0] * len(agents)
+    ub = coo_matrix((vals, (rows, cols)), shape=(len(agents), n))
+    ready = [problem.ready_time(a) or 0.0 for a in agents]
+    c = np.zeros(n)
+    c[-1] = 1.0
+    res = linprog(
+        c,
+        A_ub=ub.tocsr(),
+        b_ub=-np.array(ready),
+        A_eq=eq.tocsr(),
+        b_eq=np.ones(len(task_row)),
+        bounds=[(0, 1)] * len(var) + [(0, None)],
+        method="highs",
+    )
+    return float(res.x[-1]) if res.status == 0 else problem.now
 
 
 def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
@@ -76,3 +123,66 @@ def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
             out.append(e.replace(travel=round(travel, 3)))
             prev = task.end_location
     return out
+
+
+def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
+    """Earliest valid times for a fixed assignment and per-agent order, with real travel.
+
+    Keeps who does what and in which order (per agent and per resource, as in
+    `entries`), then starts every task as early as dependencies, travel from the
+    agent's previous task, resources and availability allow. Used to turn a
+    travel-blind schedule into one that is valid under the problem's travel times.
+    """
+    running = {r.task: r for r in problem.running}
+    order = sorted(entries, key=lambda e: (e.start, e.end, e.task))
+    agent_of = {e.task: e.agent for e in order}
+    prev_on_agent: dict[str, str | None] = {}
+    last: dict[str, str] = {}
+    for e in order:
+        prev_on_agent[e.task] = last.get(e.agent)
+        last[e.agent] = e.task
+    prev_on_resource: dict[str, list[str]] = {e.task: [] for e in order}
+    last_res: dict[str, str] = {}
+    for e in order:
+        for r in problem.task(e.task).resources:
+            if r in last_res:
+                prev_on_resource[e.task].append(last_res[r])
+            last_res[r] = e.task
+    g = nx.DiGraph()
+    g.add_nodes_from(agent_of)
+    g.add_edges_from(problem.open_deps())
+    for t, p in prev_on_agent.items():
+        if p is not None:
+            g.add_edge(p, t)
+    for t, ps in prev_on_resource.items():
+        g.add_edges_from((p, t) for p in ps)
+    start: dict[str, float] = {}
+    end: dict[str, float] = {}
+    travel: dict[str, float] = {}
+    for tid in nx.topological_sort(g):
+        agent = agent_of[tid]
+        task = problem.task(tid)
+        if tid in running:
+            start[tid], travel[tid] = problem.now, 0.0
+            end[tid] = problem.now + running[tid].remaining
+            continue
+        prev = prev_on_agent[tid]
+        origin = problem.task(prev).end_location if prev else None
+        travel[tid] = problem.travel_time(agent, origin, task.start_location)
+        ready = problem.ready_time(agent) or 0.0
+        t = (end[prev] if prev else ready) + travel[tid]
+        for p in g.predecessors(tid):
+            if p != prev:
+                t = max(t, end[p])
+        start[tid] = t
+        end[tid] = t + task.duration[agent]
+    return [
+        Entry(
+            task=t,
+            agent=agent_of[t],
+            start=round(start[t], 3),
+            end=round(end[t], 3),
+            travel=round(travel[t], 3),
+        )
+        for t in agent_of
+    ]

@@ -29,6 +29,8 @@ from heron.schedule.greedy import greedy_entries
 MS = 1000
 #: Above this many tasks per agent, travel circuits are replaced by no-overlap only.
 MAX_CIRCUIT_TASKS = 120
+#: Up to this many open tasks, one weighted solve replaces the two lexicographic ones.
+SMALL_TASKS = 40
 
 
 def ms(seconds: float) -> int:
@@ -50,7 +52,7 @@ class CpSatScheduler:
         if reason:
             return infeasible(problem, self.name, reason)
         open_tasks = problem.open_tasks()
-        lb = lower_bound(problem)
+        lb = lower_bound(problem, lp=False)  # the LP bound is computed only if CP-SAT proves nothing
         if not open_tasks:
             return Schedule(
                 status="OPTIMAL",
@@ -62,10 +64,17 @@ class CpSatScheduler:
         greedy = greedy_entries(problem)
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
-        first_limit = time_limit * (1.0 - self.secondary_share) if secondary else time_limit
+        small = len(open_tasks) <= SMALL_TASKS
+        workers = 1 if small else self.workers
         model = _Model(problem, hint_entries, lb)
-        model.minimise_makespan()
-        status, solver = model.run(first_limit, self.workers, self.seed)
+        if small or not secondary:
+            # One solve: makespan first by a weight larger than any secondary value can reach.
+            scale = model.minimise_lexicographic(self.balance_weight, self.switch_weight)
+            status, solver = model.run(time_limit, workers, self.seed)
+        else:
+            model.minimise_makespan()
+            scale = 1
+            status, solver = model.run(time_limit * (1.0 - self.secondary_share), workers, self.seed)
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             if status == cp_model.INFEASIBLE:
                 return infeasible(
@@ -80,17 +89,17 @@ class CpSatScheduler:
                 problem, greedy, lb, t0, "time limit reached before CP-SAT found a schedule"
             )
         makespan_ms = int(solver.Value(model.makespan))
-        bound_ms = int(solver.BestObjectiveBound())
+        bound_ms = int(solver.BestObjectiveBound()) // scale
         proven = status == cp_model.OPTIMAL
         entries = model.entries(solver)
         remaining = time_limit - (time.perf_counter() - t0)
-        if secondary and remaining > 0.01:
+        if secondary and not small and remaining > 0.01:
             model.fix_makespan_and_refine(makespan_ms, self.balance_weight, self.switch_weight, entries)
-            status2, solver2 = model.run(remaining, self.workers, self.seed)
+            status2, solver2 = model.run(remaining, workers, self.seed)
             if status2 in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 entries = model.entries(solver2)
         entries = sequence_travel(problem, entries)
-        bound = max(bound_ms / MS, lb)
+        bound = max(bound_ms / MS, lb if proven else lower_bound(problem))
         makespan = makespan_ms / MS
         return Schedule(
             status="OPTIMAL" if proven else "FEASIBLE",
@@ -167,6 +176,10 @@ class _Model:
         self.makespan = m.NewIntVar(max(now, ms(lb) - 1), horizon, "makespan")
         for t in self.task_ids:
             m.Add(self.makespan >= self.end[t])
+        for agent, r in ready.items():  # redundant per-agent load cut: helps on large instances
+            load = [self.dur[k] * lit for k, lit in self.x.items() if k[1] == agent]
+            if load:
+                m.Add(r + sum(load) <= self.makespan)
         self._hint(hint)
 
     def _max_travel(self, agent: str) -> int:
@@ -231,23 +244,41 @@ class _Model:
     def minimise_makespan(self) -> None:
         self.model.Minimize(self.makespan)
 
+    def minimise_lexicographic(self, balance_weight: int, switch_weight: int) -> int:
+        """Minimise makespan * scale + secondary, scale > any secondary value; return scale."""
+        terms, worst = self._secondary(balance_weight, switch_weight)
+        scale = worst + 1
+        self.model.Minimize(scale * self.makespan + (sum(terms) if terms else 0))
+        return scale
+
     def fix_makespan_and_refine(
         self, makespan_ms: int, balance_weight: int, switch_weight: int, best: list[Entry]
     ) -> None:
         """Keep the makespan, then minimise imbalance (ms) and agent switches."""
-        m, p = self.model, self.problem
-        m.Add(self.makespan <= makespan_ms)
-        m.ClearHints()
+        self.model.Add(self.makespan <= makespan_ms)
+        self.model.ClearHints()
         self._hint(best)
+        terms, _ = self._secondary(balance_weight, switch_weight)
+        self.model.Minimize(sum(terms) if terms else 0)
+
+    def _secondary(self, balance_weight: int, switch_weight: int) -> tuple[list, int]:
+        """Imbalance between human and robot busy time (ms) and switches along dependencies.
+
+        Returns the weighted terms and the largest value their sum can take.
+        """
+        m, p = self.model, self.problem
+        total = sum(max(d for (t, _), d in self.dur.items() if t == tid) for tid in self.task_ids)
+        worst = 0
         busy: dict[str, cp_model.LinearExpr] = {}
         for kind in ("human", "robot"):
             terms = [self.dur[k] * lit for k, lit in self.x.items() if p.kind_of(k[1]) == kind]
             busy[kind] = sum(terms) if terms else 0
         terms = []
         if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
-            imbalance = m.NewIntVar(0, makespan_ms * len(p.agents) + 1, "imbalance")
+            imbalance = m.NewIntVar(0, total, "imbalance")
             m.AddAbsEquality(imbalance, busy["human"] - busy["robot"])
             terms.append(balance_weight * imbalance)
+            worst += balance_weight * total
         if switch_weight:
             for a, b in p.open_deps():
                 sw = m.NewBoolVar(f"switch[{a},{b}]")
@@ -256,7 +287,8 @@ class _Model:
                     if xa is not None:
                         m.Add(sw >= xa - (xb if xb is not None else 0))
                 terms.append(switch_weight * MS * sw)
-        m.Minimize(sum(terms) if terms else 0)
+                worst += switch_weight * MS
+        return terms, worst
 
     def run(self, time_limit: float, workers: int, seed: int) -> tuple[int, cp_model.CpSolver]:
         solver = cp_model.CpSolver()

@@ -1,0 +1,137 @@
+"""The paper's MILP (Appendix F, Algorithm 2) solved with HiGHS, for faithful comparison.
+
+Variables: x[i,a] (assignment), s[i], c[i] (start, completion), y[i,j,a] (order of
+i and j on a), C_max. Constraints: one capable agent per task; c = s + sum x*t;
+precedence c_i <= s_j; big-M disjunctions per agent pair; `unavailable_until` via
+s_i >= u_a - M(1 - x[i,a]); running tasks fixed, done tasks removed.
+
+One deliberate change: taken literally, Algorithm 2's disjunctive pair
+constraints order *every* pair of tasks on an agent, even when neither is assigned
+to it, which binds tasks on different agents into index order. Here each pair's
+disjunction is relaxed by M*(2 - x[i,a] - x[j,a]), the standard formulation, so it
+binds only when both tasks are on agent a.
+
+Travel is folded into durations as the paper does (each task's time includes the
+navigation from the agent's start to the task); the answer is then re-timed with the
+problem's real travel between consecutive tasks, so the returned schedule is valid.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+import highspy
+
+from heron.problem import Entry, Problem, Schedule
+from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, retime
+
+
+def _quiet_highs() -> highspy.Highs:
+    """A Highs instance without its start-up banner on stdout (it would break --json output)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            h = highspy.Highs()
+            h.setOptionValue("output_flag", False)
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return h
+
+
+@dataclass
+class MilpScheduler:
+    name: str = "milp"
+    threads: int = 1
+
+    def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
+        t0 = time.perf_counter()
+        reason = infeasibility_reason(problem)
+        if reason:
+            return infeasible(problem, self.name, reason)
+        tasks = problem.open_tasks()
+        running = {r.task: r for r in problem.running}
+        ready = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
+        dur: dict[tuple[str, str], float] = {}
+        for task in tasks:
+            for agent, seconds in task.duration.items():
+                if agent not in ready:
+                    continue
+                if task.id in running:
+                    dur[task.id, agent] = running[task.id].remaining
+                else:
+                    dur[task.id, agent] = seconds + problem.travel_time(agent, None, task.start_location)
+        big_m = max(ready.values()) + sum(
+            max(d for (t, _), d in dur.items() if t == task.id) for task in tasks
+        )
+        h = _quiet_highs()
+        h.setOptionValue("time_limit", max(0.01, float(time_limit)))
+        h.setOptionValue("threads", self.threads)
+        h.setOptionValue("random_seed", 0)
+        x = {k: h.addBinary(name=f"x[{k[0]},{k[1]}]") for k in dur}
+        s = {t.id: h.addVariable(lb=problem.now, ub=big_m, name=f"s[{t.id}]") for t in tasks}
+        c = {t.id: h.addVariable(lb=problem.now, ub=big_m + big_m, name=f"c[{t.id}]") for t in tasks}
+        cmax = h.addVariable(lb=0.0, ub=2 * big_m, name="Cmax")
+        for task in tasks:
+            lits = [(a, x[task.id, a]) for a in ready if (task.id, a) in x]
+            h.addConstr(sum(v for _, v in lits) == 1)
+            h.addConstr(c[task.id] - s[task.id] - sum(dur[task.id, a] * v for a, v in lits) == 0)
+            h.addConstr(cmax - c[task.id] >= 0)
+            if task.id in running:
+                h.addConstr(x[task.id, running[task.id].agent] == 1)
+                h.addConstr(s[task.id] == problem.now)
+        for a, b in problem.open_deps():
+            h.addConstr(s[b] - c[a] >= 0)
+        ids = [t.id for t in tasks]
+        for agent in ready:
+            mine = [t for t in ids if (t, agent) in x]
+            for n, i in enumerate(mine):
+                for j in mine[n + 1 :]:
+                    y = h.addBinary(name=f"y[{i},{j},{agent}]")
+                    both = 2 - x[i, agent] - x[j, agent]
+                    h.addConstr(s[i] - c[j] + big_m * (1 - y) + big_m * both >= 0)
+                    h.addConstr(s[j] - c[i] + big_m * y + big_m * both >= 0)
+                    h.addConstr(y - x[i, agent] <= 0)
+                    h.addConstr(y - x[j, agent] <= 0)
+            if ready[agent] > 0:
+                for i in mine:
+                    if i not in running:
+                        h.addConstr(s[i] - ready[agent] + big_m * (1 - x[i, agent]) >= 0)
+        h.minimize(cmax)
+        status = h.getModelStatus()
+        has_solution = h.getInfo().primal_solution_status == 2
+        if status == highspy.HighsModelStatus.kInfeasible:
+            return infeasible(
+                problem,
+                self.name,
+                "the MILP is infeasible (precedence and availability)",
+                time.perf_counter() - t0,
+            )
+        if not has_solution:
+            return Schedule(
+                status="UNKNOWN",
+                solver=self.name,
+                solve_seconds=time.perf_counter() - t0,
+                reason=f"HiGHS found no schedule within {time_limit} s ({h.modelStatusToString(status)})",
+            )
+        chosen = []
+        for tid in ids:
+            agent = max((a for a in ready if (tid, a) in x), key=lambda a: h.val(x[tid, a]))
+            chosen.append(Entry(task=tid, agent=agent, start=h.val(s[tid]), end=h.val(c[tid])))
+        entries = retime(problem, chosen)
+        makespan = max([problem.now, *(e.end for e in entries)])
+        proven = status == highspy.HighsModelStatus.kOptimal and not any(problem.has_travel(a) for a in ready)
+        lb = lower_bound(problem)
+        return Schedule(
+            status="OPTIMAL" if proven else "FEASIBLE",
+            makespan=round(makespan, 3),
+            lower_bound=round(makespan if proven else min(lb, makespan), 3),
+            solve_seconds=time.perf_counter() - t0,
+            solver=self.name,
+            entries=tuple(entries),
+        )
