@@ -41,7 +41,7 @@ def random_problem(n: int, humans: int, robots: int, seed: int, incapable: float
     `incapable` of tasks is human-only.
     """
     rng = np.random.default_rng(seed)
-    layers = max(2, int(round(np.sqrt(n))))
+    layers = max(2, round(float(np.sqrt(n))))
     layer_of = np.sort(rng.integers(0, layers, size=n))
     layer_of[0] = 0
     agents = [{"id": f"human{i + 1}", "kind": "human"} for i in range(humans)]
