@@ -52,7 +52,9 @@ class CpSatScheduler:
         if reason:
             return infeasible(problem, self.name, reason)
         open_tasks = problem.open_tasks()
-        lb = lower_bound(problem, lp=False)  # the LP bound is computed only if CP-SAT proves nothing
+        # Small models prove optimality fast: their LP bound is computed only if CP-SAT proves nothing.
+        small = len(problem.open_tasks()) <= SMALL_TASKS
+        lb = lower_bound(problem, lp=not small)
         if not open_tasks:
             return Schedule(
                 status="OPTIMAL",
@@ -64,17 +66,17 @@ class CpSatScheduler:
         greedy = greedy_entries(problem)
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
-        small = len(open_tasks) <= SMALL_TASKS
         workers = 1 if small else self.workers
         model = _Model(problem, hint_entries, lb)
         if small or not secondary:
             # One solve: makespan first by a weight larger than any secondary value can reach.
             scale = model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-            status, solver = model.run(time_limit, workers, self.seed)
+            status, solver = model.run(time_limit - (time.perf_counter() - t0), workers, self.seed)
         else:
             model.minimise_makespan()
             scale = 1
-            status, solver = model.run(time_limit * (1.0 - self.secondary_share), workers, self.seed)
+            budget = time_limit - (time.perf_counter() - t0)
+            status, solver = model.run(budget * (1.0 - self.secondary_share), workers, self.seed)
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             if status == cp_model.INFEASIBLE:
                 return infeasible(
@@ -95,11 +97,11 @@ class CpSatScheduler:
         remaining = time_limit - (time.perf_counter() - t0)
         if secondary and not small and remaining > 0.01:
             model.fix_makespan_and_refine(makespan_ms, self.balance_weight, self.switch_weight, entries)
-            status2, solver2 = model.run(remaining, workers, self.seed)
+            status2, solver2 = model.run(remaining, workers, self.seed, presolve=False)
             if status2 in (cp_model.OPTIMAL, cp_model.FEASIBLE):
                 entries = model.entries(solver2)
         entries = sequence_travel(problem, entries)
-        bound = max(bound_ms / MS, lb if proven else lower_bound(problem))
+        bound = max(bound_ms / MS, lb if proven or not small else lower_bound(problem))
         makespan = makespan_ms / MS
         return Schedule(
             status="OPTIMAL" if proven else "FEASIBLE",
@@ -197,7 +199,11 @@ class _Model:
         for agent in ready:
             if not p.has_travel(agent):
                 continue
-            mine = [t for t in self.task_ids if (t, agent) in self.x]
+            mine = [
+                t
+                for t in self.task_ids
+                if (t, agent) in self.x and (t not in running or running[t].agent == agent)
+            ]
             if not mine or len(mine) > MAX_CIRCUIT_TASKS:
                 continue
             if closure is None:
@@ -290,8 +296,12 @@ class _Model:
                 worst += switch_weight * MS
         return terms, worst
 
-    def run(self, time_limit: float, workers: int, seed: int) -> tuple[int, cp_model.CpSolver]:
+    def run(
+        self, time_limit: float, workers: int, seed: int, presolve: bool = True
+    ) -> tuple[int, cp_model.CpSolver]:
+        """Solve; `presolve=False` for the refinement, whose presolve can overrun the limit."""
         solver = cp_model.CpSolver()
+        solver.parameters.cp_model_presolve = presolve
         solver.parameters.max_time_in_seconds = max(0.01, time_limit)
         solver.parameters.num_workers = workers
         solver.parameters.random_seed = seed
