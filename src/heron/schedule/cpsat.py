@@ -102,7 +102,7 @@ class CpSatScheduler:
                 entries = model.entries(solver2)
         entries = sequence_travel(problem, entries)
         bound = max(bound_ms / MS, lb if proven or not small else lower_bound(problem))
-        makespan = makespan_ms / MS
+        makespan = max([problem.now, *(e.end for e in entries)])  # the refinement may end earlier
         return Schedule(
             status="OPTIMAL" if proven else "FEASIBLE",
             makespan=makespan,
