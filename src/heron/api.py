@@ -63,3 +63,24 @@ def plan_graph(
     est = estimate(graph, scene, team, work_area)
     schedule = solve(est.problem, solver=solver, time_limit=time_limit)
     return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule)
+
+
+def benchmark_task(name: str) -> dict:
+    """One of the paper's benchmark tasks from `data/benchmarks/paper.yaml`."""
+    from heron.data_tables import data_table
+    from heron.errors import HeronError
+
+    tasks = data_table("benchmarks/paper.yaml")["tasks"]
+    if name not in tasks:
+        raise HeronError(f"unknown benchmark task {name!r}; known: {', '.join(tasks)}")
+    return tasks[name]
+
+
+def benchmark_scene(name: str) -> Scene:
+    """The scene of a benchmark task, with its proxies relabelled."""
+    from heron.scene import relabel
+
+    task = benchmark_task(name)
+    scene = load_scene(task["scene"])
+    proxies = task.get("proxies") or {}
+    return relabel(scene, proxies, name=f"{scene.name}:{name}") if proxies else scene

@@ -53,6 +53,16 @@ def _known(scene: Scene, ref: str) -> bool:
     return True
 
 
+def choose_instance(scene: Scene, type_name: str, wa: SceneObject) -> SceneObject:
+    """The object of a type a task uses: the only one, else the one not shut away nearest the work area."""
+    if type_name == WORK_AREA_TYPE:
+        return wa
+    options = scene.of_type(type_name)
+    if len(options) == 1:
+        return options[0]
+    return min(options, key=lambda o: (_enclosed(scene, o), o.position.floor_distance(wa.position), o.id))
+
+
 def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -> dict[str, Grounding]:
     """phi for every sub-task of the graph, binding each object type to one scene object."""
     graph.check_in_scene(scene)
@@ -64,13 +74,7 @@ def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -
     fetched = {t.obj for t in graph.tasks if t.verb == "pickup"}
     bound: dict[str, SceneObject] = {}
     for type_name in sorted({name for t in graph.tasks for name in t.objects()}):
-        options = scene.of_type(type_name)
-        if type_name == WORK_AREA_TYPE:
-            bound[type_name] = wa
-        elif len(options) == 1:
-            bound[type_name] = options[0]
-        else:
-            bound[type_name] = min(options, key=lambda o: (_enclosed(scene, o), near_wa(o), o.id))
+        bound[type_name] = choose_instance(scene, type_name, wa)
     # A container that is opened holds what the graph fetches from it (the drawer with the knife).
     for type_name in {t.obj for t in graph.tasks if t.verb in ("open", "close")}:
         holders = {p for f in fetched for p in bound[f].parent_receptacles}

@@ -145,6 +145,30 @@ class Scene(Frozen):
         return best
 
 
+def relabel(scene: Scene, proxies: dict[str, str], name: str | None = None) -> Scene:
+    """A copy where objects of type `old` become type `new` (benchmark proxies, paper App. B.1).
+
+    Ids keep their position part (`Bread|-00.52|...` -> `Chicken|-00.52|...`), and
+    containers' references follow.
+    """
+    renamed: dict[str, str] = {}
+    for obj in scene.objects:
+        if obj.type in proxies:
+            renamed[obj.id] = proxies[obj.type] + obj.id[len(obj.type) :]
+    for old in proxies:
+        if not scene.has_type(old):
+            raise SceneError(f"cannot relabel {old!r}: scene {scene.name} has none")
+    objects = tuple(
+        o.replace(
+            id=renamed.get(o.id, o.id),
+            type=proxies.get(o.type, o.type),
+            parent_receptacles=tuple(renamed.get(p, p) for p in o.parent_receptacles),
+        )
+        for o in scene.objects
+    )
+    return scene.replace(objects=objects, name=name or scene.name)
+
+
 def bundled_scene_names() -> list[str]:
     """Names of the kitchens shipped with HERON, in numeric order."""
     folder = resources.files("heron.data") / "scenes"

@@ -126,11 +126,50 @@ class SubTask(Frozen):
                 )
 
 
+Relation = Literal["sliced", "cooked", "in", "on", "not_in", "not_on"]
+
+
+class Condition(Frozen):
+    """One condition on the final world state: `Tomato sliced`, `Apple not in Bowl`."""
+
+    obj: str
+    relation: Relation
+    target: str | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> Condition:
+        words = text.split()
+        if len(words) == 2 and words[1] in ("sliced", "cooked"):
+            return cls(obj=words[0], relation=words[1])  # type: ignore[arg-type]
+        if len(words) == 3 and words[1] in ("in", "on"):
+            return cls(obj=words[0], relation=words[1], target=words[2])  # type: ignore[arg-type]
+        if len(words) == 4 and words[1] == "not" and words[2] in ("in", "on"):
+            return cls(obj=words[0], relation=f"not_{words[2]}", target=words[3])  # type: ignore[arg-type]
+        raise TaskError(
+            f"goal condition {text!r} is not 'X sliced', 'X cooked', 'X in/on Y' or 'X not in/on Y'"
+        )
+
+    def __str__(self) -> str:
+        rel = self.relation.replace("_", " ")
+        return f"{self.obj} {rel}" + (f" {self.target}" if self.target else "")
+
+
+class GoalSpec(Frozen):
+    """What the task graph is for: the dish, its ingredients and final-state conditions."""
+
+    dish: str
+    utterance: str = ""
+    items: tuple[str, ...] = ()
+    excluded: tuple[str, ...] = ()
+    conditions: tuple[Condition, ...] = ()
+
+
 class TaskGraph(Frozen):
     """Sub-tasks and dependencies `(a, b)`: a must finish before b starts."""
 
     tasks: tuple[SubTask, ...]
     deps: tuple[tuple[str, str], ...] = ()
+    goal: GoalSpec | None = None
 
     @model_validator(mode="after")
     def _valid(self) -> TaskGraph:
@@ -189,6 +228,7 @@ class TaskGraph(Frozen):
         return cls.from_names(tasks, deps)
 
     def to_paper_json(self) -> dict[str, list]:
+        """`{"tasks", "dependencies"}`: the decomposition format of the paper."""
         return {"tasks": [t.id for t in self.tasks], "dependencies": [list(d) for d in self.deps]}
 
     @cached_property

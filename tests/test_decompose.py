@@ -1,0 +1,135 @@
+"""The embedded decomposer against hand-written expected graphs (the paper's four goals)."""
+
+import json
+
+import pytest
+
+from heron.api import benchmark_scene, benchmark_task
+from heron.decompose.recipes import DecompositionError, RecipeDecomposer, parse_goal, recipes
+from heron.scene import load_scene
+from heron.tasks import GoalSpec
+from tests.conftest import ROOT
+
+# The paper's graphs with the minimal dependencies each step needs, written by hand
+# from the paper's logs (benchmarks/data/paper_graphs.json).
+PAPER = json.loads((ROOT / "benchmarks" / "data" / "paper_graphs.json").read_text())
+
+
+def expected(name: str, extra_tasks=(), extra_deps=()):
+    g = PAPER[name]
+    tasks = {t for t in g["durations"]} | set(extra_tasks)
+    deps = {tuple(d) for d in g["deps"]} | set(extra_deps)
+    return tasks, deps
+
+
+@pytest.mark.parametrize(
+    ("task", "extra_tasks", "extra_deps"),
+    [
+        # On FloorPlan1 the knife lies in a drawer, so the salad opens it first.
+        ("salad", ["open_Drawer"], [("open_Drawer", "pickup_Knife")]),
+        ("baking", [], []),
+        ("chicken", [], []),
+        ("pasta", [], []),
+    ],
+)
+def test_paper_goals_give_the_expected_graphs(task, extra_tasks, extra_deps):
+    spec = benchmark_task(task)
+    graph = RecipeDecomposer().decompose(spec["goal"], benchmark_scene(task))
+    tasks, deps = expected(task, extra_tasks, extra_deps)
+    assert set(graph.ids()) == tasks
+    assert set(graph.deps) == deps
+    assert graph.reduced().deps == graph.deps
+
+
+@pytest.mark.parametrize(
+    ("utterance", "dish", "include", "exclude", "only"),
+    [
+        ("make a salad", "salad", (), (), False),
+        ("I'd like a salad please", "salad", (), (), False),
+        ("can you help me cook tomato pasta?", "tomato pasta", (), (), False),
+        ("salad with tomato not apple", "salad", ("Tomato",), ("Apple",), False),
+        ("salad without apple", "salad", (), ("Apple",), False),
+        ("chicken with grilled potato only", "chicken with grilled vegetables", ("Potato",), (), True),
+        ("add cucumber", "salad", ("Cucumber",), (), False),
+        ("also add an egg", "salad", ("Egg",), (), False),
+        ("Make me a cup of coffee", "coffee", (), (), False),
+        ("toast please", "toast", (), (), False),
+        ("a sandwich without tomatoes", "sandwich", (), ("Tomato",), False),
+        ("make a fruit bowl", "fruit bowl", (), (), False),
+    ],
+)
+def test_phrasings_parse_to_dish_and_modifications(utterance, dish, include, exclude, only):
+    req = parse_goal(utterance, current=GoalSpec(dish="salad", items=("Lettuce", "Tomato", "Apple")))
+    assert (req.dish, req.include, req.exclude, req.only) == (dish, include, exclude, only)
+
+
+def test_modifications_change_the_graph(fp1):
+    d = RecipeDecomposer()
+    no_apple = d.decompose("make a salad with tomato not apple", fp1)
+    assert not any("Apple" in t for t in no_apple.ids())
+    assert "put_Tomato_in_Bowl" in no_apple.ids()
+    assert any(str(c) == "Apple not in Bowl" for c in no_apple.goal.conditions)
+    egg = d.decompose("also add an egg", fp1, current=no_apple.goal)
+    # The egg is in FloorPlan1's fridge: open it, take the egg, close it again.
+    assert {"open_Fridge", "pickup_Egg", "close_Fridge", "slice_Egg", "put_Egg_in_Bowl"} <= set(egg.ids())
+    assert ("open_Fridge", "pickup_Egg") in egg.deps and ("pickup_Egg", "close_Fridge") in egg.deps
+    assert not any("Apple" in t for t in egg.ids())
+    potato = d.decompose("cook chicken with grilled potato only", benchmark_scene("chicken"))
+    assert "slice_Tomato" not in potato.ids() and "put_Potato_in_Pan" in potato.ids()
+
+
+def test_repeated_actions_are_numbered(fp1):
+    g = RecipeDecomposer().decompose("bake a bread", benchmark_scene("baking"))
+    assert {"pickup_Mug_1", "pickup_Mug_2", "open_Microwave_1", "open_Microwave_2"} <= set(g.ids())
+    assert ("Heat_Mug_by_Microwave", "open_Microwave_2") in g.deps
+
+
+@pytest.mark.parametrize(
+    "utterance",
+    [
+        "make a cup of coffee",
+        "make toast",
+        "make a sandwich",
+        "make a fruit bowl",
+        "make a salad",
+        "make tomato pasta",
+    ],
+)
+def test_every_recipe_plans_on_some_bundled_scene(utterance):
+    from heron.api import plan_graph
+    from heron.problem import schedule_violations
+
+    scene = benchmark_scene("pasta") if "pasta" in utterance else load_scene("FloorPlan1")
+    graph = RecipeDecomposer().decompose(utterance, scene)
+    plan = plan_graph(graph, scene)
+    assert plan.schedule.status == "OPTIMAL"
+    assert schedule_violations(plan.problem, plan.schedule) == []
+
+
+def test_unknown_dish_and_missing_ingredient_say_what_to_do(fp1):
+    with pytest.raises(DecompositionError) as err:
+        RecipeDecomposer().decompose("make sushi", fp1)
+    assert "unknown dish" in str(err.value) and "--llm" in str(err.value) and "salad" in str(err.value)
+    no_lettuce = fp1.replace(objects=tuple(o for o in fp1.objects if o.type != "Lettuce"))
+    with pytest.raises(DecompositionError) as err:
+        RecipeDecomposer().decompose("make a salad", no_lettuce)
+    assert "has no Lettuce" in str(err.value) and "recipe" in str(err.value)
+    with pytest.raises(DecompositionError, match="has no Pasta"):
+        RecipeDecomposer().decompose("make tomato pasta", fp1)
+    with pytest.raises(DecompositionError, match="has no Cucumber"):
+        RecipeDecomposer().decompose("salad and add cucumber", fp1)
+    with pytest.raises(DecompositionError, match="has no place for Pasta"):
+        RecipeDecomposer().decompose("salad with pasta", fp1)
+
+
+def test_recipes_are_all_loadable_and_cover_the_issue_list():
+    assert {
+        "salad",
+        "baking",
+        "chicken with grilled vegetables",
+        "tomato pasta",
+        "coffee",
+        "toast",
+        "sandwich",
+        "fruit bowl",
+    } <= set(recipes())
