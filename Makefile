@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/heron plan --graph examples/salad_graph.json --scene FloorPlan1 --gantt out/salad_gantt.png
+	$(BIN)/heron plan "make a salad" --scene FloorPlan1 --gantt out/salad_gantt.png
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

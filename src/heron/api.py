@@ -6,14 +6,14 @@ from pathlib import Path
 
 from heron.agents import Team, default_team, load_team
 from heron.errors import GraphError
-from heron.estimate import Estimate
+from heron.estimate import Estimate, Estimator
 from heron.estimate.physics import PhysicsEstimator
 from heron.io import read_data_file
 from heron.model import Frozen
 from heron.problem import Problem, Schedule
 from heron.scene import Scene, load_scene
 from heron.schedule import solve
-from heron.tasks import TaskGraph
+from heron.tasks import GoalSpec, TaskGraph
 
 
 class Plan(Frozen):
@@ -23,6 +23,7 @@ class Plan(Frozen):
     graph: TaskGraph
     estimate: Estimate
     schedule: Schedule
+    notes: tuple[str, ...] = ()
 
     @property
     def problem(self) -> Problem:
@@ -55,14 +56,108 @@ def plan_graph(
     solver: str = "cpsat",
     time_limit: float = 10.0,
     work_area: str | None = None,
+    human_doing: str | None = None,
+    estimator: Estimator | None = None,
 ) -> Plan:
-    """Estimate and schedule a task graph in a scene: the whole pipeline after decomposition."""
+    """Estimate and schedule a task graph in a scene: the whole pipeline after decomposition.
+
+    `human_doing` names the sub-task the human is doing now (the paper observes it with
+    a VLM); it is planned as already running on the first human of the team.
+    """
     graph = graph if isinstance(graph, TaskGraph) else load_graph(graph)
     scene = load_scene(scene) if isinstance(scene, str | Path) else scene
-    team = load_team(team) if isinstance(team, str | Path) else team
-    est = estimate(graph, scene, team, work_area)
-    schedule = solve(est.problem, solver=solver, time_limit=time_limit)
+    team = load_team(team) if isinstance(team, str | Path) else (team or default_team())
+    if estimator is None:
+        est = estimate(graph, scene, team, work_area)
+    else:
+        est = estimator.estimate(graph.reduced(), scene, team)
+    problem = est.problem
+    if human_doing:
+        problem = _human_running(problem, graph, human_doing)
+        est = est.replace(problem=problem)
+    schedule = solve(problem, solver=solver, time_limit=time_limit)
     return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule)
+
+
+def _human_running(problem: Problem, graph: TaskGraph, task_name: str) -> Problem:
+    """Mark the human's current action as running (it has just begun)."""
+    from heron.errors import ProblemError
+    from heron.problem import RunningTask
+    from heron.tasks import SubTask
+
+    tid = SubTask.parse(task_name).id
+    if tid not in graph.ids():
+        raise ProblemError(
+            f"--human-doing {task_name!r} is not a sub-task of the plan; plan has: {', '.join(graph.ids())}"
+        )
+    humans = [a.id for a in problem.agents if a.kind == "human"]
+    if not humans:
+        raise ProblemError("--human-doing needs a human in the team")
+    task = problem.task(tid)
+    if humans[0] not in task.duration:
+        raise ProblemError(f"the human cannot do {tid!r} (no duration for {humans[0]!r})")
+    blocked = [a for a, b in problem.deps if b == tid]
+    if blocked:
+        raise ProblemError(f"the human cannot be doing {tid!r} yet: it waits for {', '.join(blocked)}")
+    running = RunningTask(task=tid, agent=humans[0], remaining=task.duration[humans[0]])
+    return problem.replace(running=(running,))
+
+
+def decompose(
+    utterance: str,
+    scene: Scene | str,
+    llm: str | None = None,
+    current: GoalSpec | None = None,
+    work_area: str | None = None,
+    notes: list[str] | None = None,
+) -> TaskGraph:
+    """Turn words into a grounded task graph: the embedded recipes, or an LLM when `llm` is set."""
+    scene = load_scene(scene) if isinstance(scene, str | Path) else scene
+    if llm:
+        from heron.decompose.llm import LLMDecomposer
+
+        decomposer = LLMDecomposer(model=llm)
+        graph = decomposer.decompose(utterance, scene, current=current)
+        if notes is not None:
+            notes.extend(decomposer.notes)
+        return graph
+    from heron.decompose.recipes import RecipeDecomposer
+
+    return RecipeDecomposer(work_area=work_area).decompose(utterance, scene, current=current)
+
+
+def plan(
+    goal: str,
+    scene: Scene | str = "FloorPlan1",
+    team: Team | str | Path | None = None,
+    llm: str | None = None,
+    solver: str = "cpsat",
+    time_limit: float = 10.0,
+    work_area: str | None = None,
+    human_doing: str | None = None,
+) -> Plan:
+    """The whole pipeline from words: decompose, estimate (physics, or LLM checked by physics), schedule."""
+    scene = load_scene(scene) if isinstance(scene, str | Path) else scene
+    notes: list[str] = []
+    graph = decompose(goal, scene, llm=llm, work_area=work_area, notes=notes)
+    estimator = None
+    if llm:
+        from heron.estimate.llm import LLMEstimator
+
+        estimator = LLMEstimator(model=llm, work_area=work_area)
+    result = plan_graph(
+        graph,
+        scene,
+        team,
+        solver=solver,
+        time_limit=time_limit,
+        work_area=work_area,
+        human_doing=human_doing,
+        estimator=estimator,
+    )
+    if estimator is not None:
+        notes.extend(estimator.notes)
+    return result.replace(notes=tuple(notes))
 
 
 def benchmark_task(name: str) -> dict:

@@ -93,11 +93,18 @@ def _explain(est: Estimate) -> None:
 
 @app.command()
 def plan(
-    graph: Annotated[Path, typer.Option("--graph", help="task graph JSON (the paper's format)")],
+    goal: Annotated[str | None, typer.Argument(help='what to make, e.g. "make a salad"')] = None,
+    graph: Annotated[Path | None, typer.Option("--graph", help="task graph JSON instead of a goal")] = None,
     scene: Annotated[
         str, typer.Option("--scene", help="bundled scene name or scene JSON path")
     ] = "FloorPlan1",
     agents: Annotated[Path | None, typer.Option("--agents", help="team file (JSON/YAML)")] = None,
+    llm: Annotated[
+        str | None, typer.Option("--llm", help="LLM model name (OpenAI-compatible server)")
+    ] = None,
+    human_doing: Annotated[
+        str | None, typer.Option("--human-doing", help="the sub-task the human is doing now")
+    ] = None,
     solver: SolverOpt = "cpsat",
     time_limit: TimeOpt = 10.0,
     as_json: JsonOpt = False,
@@ -105,8 +112,16 @@ def plan(
     explain: Annotated[bool, typer.Option("--explain", help="say who may do what, and why")] = False,
     work_area: Annotated[str | None, typer.Option("--work-area", help="CounterTop id to gather at")] = None,
 ) -> None:
-    """Estimate a task graph in a scene with physics and schedule it."""
-    result = api.plan_graph(graph, scene, agents, solver=solver, time_limit=time_limit, work_area=work_area)
+    """Plan a goal (or a task graph file) in a scene: decompose, estimate, schedule."""
+    if (goal is None) == (graph is None):
+        raise HeronError('give either a GOAL ("make a salad") or --graph FILE, not both or neither')
+    common = dict(solver=solver, time_limit=time_limit, work_area=work_area, human_doing=human_doing)
+    if graph is not None:
+        result = api.plan_graph(graph, scene, agents, **common)
+    else:
+        result = api.plan(goal, scene, agents, llm=llm, **common)
+    for note in result.notes:
+        print(f"note: {note}", file=sys.stderr)
     if explain and not as_json:
         _explain(result.estimate)
     _print_schedule(result.schedule, result.problem, as_json, extra=result.to_dict() if as_json else None)

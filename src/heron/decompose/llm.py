@@ -1,0 +1,143 @@
+"""The LLM decomposer: the paper's task-decomposition role, with every answer checked.
+
+The prompt (`data/prompts/decompose.txt`) follows the structure of the paper's
+Appendix D in our own words; the answer keeps its format `{"tasks",
+"dependencies"}`, so recorded answers of any model replay. Checks: allowed verbs
+only, objects present in the scene, known dependency ends, no cycle, redundant
+dependencies removed. On a violation the model is asked once more with the exact
+errors; if that fails too, the embedded recipes take over when they know the dish,
+otherwise the error says what went wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from importlib import resources
+from string import Template
+
+from heron.decompose.recipes import DecompositionError, RecipeDecomposer, parse_goal
+from heron.errors import HeronError
+from heron.llm import LLMClient, ask_with_repair
+from heron.scene import Scene
+from heron.tasks import ALLOWED_FORMS, Condition, GoalSpec, SubTask, TaskGraph
+
+log = logging.getLogger(__name__)
+
+SCHEMA = {
+    "type": "object",
+    "properties": {
+        "tasks": {"type": "array", "items": {"type": "string"}},
+        "dependencies": {"type": "array", "items": {"type": "array", "items": {"type": "string"}}},
+    },
+    "required": ["tasks", "dependencies"],
+}
+
+
+def prompt_template(name: str) -> Template:
+    return Template((resources.files("heron.data") / "prompts" / name).read_text(encoding="utf-8"))
+
+
+def scene_json(scene: Scene) -> str:
+    """The scene as the prompts show it: ids, types, positions (cm precision), flags."""
+    rows = [
+        {
+            "id": o.id,
+            "type": o.type,
+            "position": [round(o.position.x, 2), round(o.position.y, 2), round(o.position.z, 2)],
+            "properties": o.flags(),
+            "in": list(o.parent_receptacles),
+        }
+        for o in scene.objects
+        if o.type not in ("Floor", "Window", "LightSwitch")
+    ]
+    return json.dumps({"scene": scene.name, "objects": rows}, separators=(",", ":"))
+
+
+def check_decomposition(answer: object, scene: Scene) -> tuple[TaskGraph | None, list[str]]:
+    """Parse an answer into a reduced graph, or list every problem found in it."""
+    errors: list[str] = []
+    if not isinstance(answer, dict) or not isinstance(answer.get("tasks"), list) or not answer["tasks"]:
+        return None, [
+            'the answer must be a JSON object with a non-empty list "tasks" and a list "dependencies"'
+        ]
+    extra = set(answer) - {"tasks", "dependencies"}
+    if extra:
+        errors.append(f"unknown keys {sorted(extra)}; only tasks and dependencies are allowed")
+    parsed: dict[str, SubTask] = {}
+    for name in answer["tasks"]:
+        try:
+            task = SubTask.parse(str(name))
+            task.check_in_scene(scene)
+        except HeronError as exc:
+            errors.append(str(exc).split("; allowed forms")[0].split("; scene has")[0])
+            continue
+        parsed[str(name)] = task
+    deps = answer.get("dependencies", [])
+    if not isinstance(deps, list):
+        errors.append('"dependencies" must be a list of [before, after] pairs')
+        deps = []
+    if errors:
+        return None, errors
+    try:
+        graph = TaskGraph.from_names(list(parsed), deps)
+    except HeronError as exc:
+        return None, [str(exc)]
+    return graph.reduced(), []
+
+
+def goal_from_graph(utterance: str, graph: TaskGraph) -> GoalSpec:
+    """Final-state conditions implied by an LLM graph's last steps."""
+    conditions: list[Condition] = []
+    for t in graph.tasks:
+        if t.verb == "slice":
+            conditions.append(Condition(obj=t.obj, relation="sliced"))
+        elif t.verb in ("put_in", "put_on"):
+            relation = "in" if t.verb == "put_in" else "on"
+            conditions.append(Condition(obj=t.obj, relation=relation, target=t.target))
+        elif t.verb in ("heat", "boil"):
+            conditions.append(Condition(obj=t.obj, relation="cooked"))
+    items = tuple(dict.fromkeys(t.obj for t in graph.tasks if t.verb == "pickup"))
+    return GoalSpec(dish=utterance, utterance=utterance, items=items, conditions=tuple(conditions))
+
+
+@dataclass
+class LLMDecomposer:
+    """Decompose with an LLM; `client` defaults to one built from the environment."""
+
+    model: str
+    client: LLMClient | None = None
+    notes: list[str] = field(default_factory=list)
+
+    def decompose(self, utterance: str, scene: Scene, current: GoalSpec | None = None) -> TaskGraph:
+        client = self.client or LLMClient(model=self.model)
+        state = ""
+        if current is not None:
+            state = f"\nWHAT WAS ASKED BEFORE: {current.utterance!r}; plan the new goal in full.\n"
+        prompt = prompt_template("decompose.txt").substitute(
+            scene=scene_json(scene), allowed=ALLOWED_FORMS, goal=utterance, state=state
+        )
+        graph, problems, first = ask_with_repair(
+            client, prompt, SCHEMA, "task_graph", lambda answer: check_decomposition(answer, scene)
+        )
+        if graph is not None:
+            if first:
+                self.notes.append(f"LLM decomposition repaired after: {'; '.join(first)}")
+            return graph.replace(goal=goal_from_graph(utterance, graph))
+        return self._fallback(utterance, scene, current, problems)
+
+    def _fallback(
+        self, utterance: str, scene: Scene, current: GoalSpec | None, problems: list[str]
+    ) -> TaskGraph:
+        why = "; ".join(problems)
+        try:
+            parse_goal(utterance, current)
+        except DecompositionError:
+            raise DecompositionError(
+                f"the LLM ({self.model}) gave no usable task graph for {utterance!r}: {why}; and HERON "
+                "has no recipe for it. Try another model, or add a recipe in heron/data/recipes/"
+            ) from None
+        self.notes.append(f"LLM decomposition unusable ({why}); using the embedded recipe instead")
+        log.warning(self.notes[-1])
+        return RecipeDecomposer().decompose(utterance, scene, current=current)

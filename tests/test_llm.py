@@ -1,0 +1,221 @@
+"""The LLM path against a local fake server that replays recorded and bad answers."""
+
+import json
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heron.api import plan
+from heron.decompose.llm import LLMDecomposer, check_decomposition
+from heron.decompose.recipes import DecompositionError
+from heron.estimate.llm import LLMEstimator
+from heron.llm import LLMClient, LLMError, extract_json
+from heron.problem import schedule_violations
+from heron.tasks import VERBS, SubTask
+from tests.conftest import EXAMPLES
+from tests.fake_llm import FakeLLM, recorded
+
+PAPER_GRAPH = json.loads(recorded("paper_decomposition.json"))
+PAPER_EST = recorded("paper_estimate.json")
+
+
+@pytest.fixture
+def llm_env(monkeypatch):
+    def use(server: FakeLLM, timeout: float = 5.0):
+        monkeypatch.setenv("HERON_LLM_BASE_URL", server.url)
+        monkeypatch.setenv("HERON_LLM_TIMEOUT", str(timeout))
+
+    return use
+
+
+def bad(**changes) -> str:
+    data = json.loads(recorded("paper_decomposition.json"))
+    data.update(changes)
+    return json.dumps(data)
+
+
+def test_paper_answers_reproduce_the_paper_graph_and_a_valid_schedule(llm_env):
+    with FakeLLM([{"content": recorded("paper_decomposition.json")}, {"content": PAPER_EST}]) as server:
+        llm_env(server)
+        result = plan("make a salad", "FloorPlan1", llm="gpt-5")
+    assert set(result.graph.ids()) == set(PAPER_GRAPH["tasks"]) and len(result.graph.tasks) == 11
+    assert set(result.graph.deps) == {tuple(d) for d in PAPER_GRAPH["dependencies"]}
+    assert schedule_violations(result.problem, result.schedule) == []
+    assert result.schedule.status == "OPTIMAL"
+    # The model's slicing time (25 s) matches physics and is used; the robot may not slice.
+    assert result.problem.task("slice_Tomato").duration == {"human": 25.0}
+    assert len(server.requests) == 2
+    assert server.requests[0]["response_format"]["type"] == "json_schema"
+    assert "make a salad" in server.requests[0]["messages"][0]["content"]
+
+
+def test_cli_plan_with_llm(run_cli, llm_env):
+    with FakeLLM([{"content": recorded("paper_decomposition.json")}, {"content": PAPER_EST}]) as server:
+        llm_env(server)
+        code, out, err = run_cli("plan", "make a salad", "--llm", "gpt-5", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert len(data["tasks"]) == 11 and data["schedule"]["status"] == "OPTIMAL"
+
+
+@pytest.mark.parametrize(
+    ("first", "problem_text"),
+    [
+        (
+            "Here is the plan you asked for:\n```json\n"
+            + recorded("paper_decomposition.json")
+            + "\n```\nEnjoy!",
+            None,
+        ),
+        (recorded("paper_decomposition.json")[:200], "not valid JSON"),
+        (bad(tasks=[*PAPER_GRAPH["tasks"], "crack_Egg"]), "unknown verb 'crack'"),
+        (bad(tasks=[*PAPER_GRAPH["tasks"], "open_Oven"]), "unknown object 'Oven'"),
+        (bad(dependencies=[*PAPER_GRAPH["dependencies"], ["put_Apple_in_Bowl", "pickup_Apple"]]), "cycle"),
+        ("", "answered nothing"),
+        ('{"tasks": []}', "non-empty list"),
+    ],
+)
+def test_bad_decompositions_are_repaired_by_asking_once_more(llm_env, fp1, first, problem_text):
+    with FakeLLM([{"content": first}, {"content": recorded("paper_decomposition.json")}]) as server:
+        llm_env(server)
+        decomposer = LLMDecomposer(model="m")
+        graph = decomposer.decompose("make a salad", fp1)
+    assert set(graph.ids()) == set(PAPER_GRAPH["tasks"])
+    if problem_text is None:  # prose around the JSON is fine: no second question
+        assert len(server.requests) == 1
+    else:
+        assert len(server.requests) == 2
+        repair = server.requests[1]["messages"][-1]["content"]
+        assert problem_text in repair
+        assert any(problem_text in n for n in decomposer.notes)
+
+
+def test_twice_bad_falls_back_to_recipes_or_fails_clearly(llm_env, fp1):
+    oven = bad(tasks=[*PAPER_GRAPH["tasks"], "open_Oven"])
+    with FakeLLM([{"content": oven}, {"content": oven}]) as server:
+        llm_env(server)
+        d = LLMDecomposer(model="m")
+        graph = d.decompose("make a salad", fp1)
+    assert "open_Drawer" in graph.ids()  # the embedded recipe's graph for FloorPlan1
+    assert any("embedded recipe" in n for n in d.notes)
+    with FakeLLM([{"content": oven}, {"content": oven}]) as server:
+        llm_env(server)
+        with pytest.raises(DecompositionError) as err:
+            LLMDecomposer(model="m").decompose("make sushi", fp1)
+    assert "Oven" in str(err.value) and "no recipe" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "script",
+    [[{"status": 500}, {"status": 500}], [{"sleep": 2.0}, {"sleep": 2.0}]],
+    ids=["http500", "timeout"],
+)
+def test_server_failures_fall_back_without_hanging(llm_env, fp1, script):
+    with FakeLLM(script) as server:
+        llm_env(server, timeout=0.5)
+        d = LLMDecomposer(model="m")
+        graph = d.decompose("make a salad", fp1)
+    assert len(graph.tasks) == 12
+    note = d.notes[-1]
+    assert ("HTTP 500" in note) or ("no answer within" in note)
+    assert len(server.requests) <= 2  # the SDK's one bounded retry, never a loop
+
+
+def test_server_without_structured_output_gets_plain_json(llm_env, fp1):
+    with FakeLLM([{"reject_schema": True, "content": recorded("paper_decomposition.json")}]) as server:
+        llm_env(server)
+        graph = LLMDecomposer(model="m").decompose("make a salad", fp1)
+    assert len(graph.tasks) == 11
+    assert "response_format" in server.requests[0] and "response_format" not in server.requests[1]
+
+
+def test_estimator_overrules_unsafe_capability_and_implausible_times(llm_env, fp1):
+    est = json.loads(PAPER_EST)
+    est["capability"]["slice_Tomato"] = {"robot": 1, "human": 1}
+    est["mani_time"]["pickup_Bowl"] = 300.0
+    graph = LLMDecomposer.__new__(LLMDecomposer)  # not used: build the graph directly
+    from heron.agents import default_team
+    from heron.api import load_graph
+
+    graph = load_graph(EXAMPLES / "salad_graph.json")
+    with FakeLLM([{"content": json.dumps(est)}]) as server:
+        llm_env(server)
+        estimator = LLMEstimator(model="m")
+        result = estimator.estimate(graph, fp1, default_team())
+    assert "robot" not in result.problem.task("slice_Tomato").duration
+    note = next(n for n in result.notes if n.task == "slice_Tomato" and n.agent == "robot")
+    assert "overruled" in note.reason and "knife" in note.reason
+    assert any("pickup_Bowl" in n and "outside" in n for n in estimator.notes)
+    from heron.estimate.physics import PhysicsEstimator
+
+    physics = PhysicsEstimator().estimate(graph, fp1, default_team())
+    assert result.problem.task("pickup_Bowl").duration == physics.problem.task("pickup_Bowl").duration
+
+
+def test_garbage_estimates_fall_back_to_physics(llm_env, fp1):
+    from heron.agents import default_team
+    from heron.api import load_graph
+
+    graph = load_graph(EXAMPLES / "salad_graph.json")
+    with FakeLLM([{"content": "I cannot help"}, {"content": '{"capability": 3}'}]) as server:
+        llm_env(server)
+        estimator = LLMEstimator(model="m")
+        result = estimator.estimate(graph, fp1, default_team())
+    assert any("physics estimates used" in n for n in estimator.notes)
+    assert result.problem.task("slice_Tomato").duration == {"human": 25.0}
+
+
+def test_extract_json_and_missing_configuration(monkeypatch):
+    assert extract_json('noise {"a": 1} trailing') == {"a": 1}
+    with pytest.raises(LLMError, match="not valid JSON"):
+        extract_json('{"a": ')
+    monkeypatch.delenv("HERON_LLM_BASE_URL", raising=False)
+    with pytest.raises(LLMError, match="HERON_LLM_BASE_URL"):
+        LLMClient(model="m")
+
+
+def test_cache_avoids_repeated_calls(llm_env):
+    cache: dict[str, str] = {}
+    with FakeLLM([{"content": '{"x": 1}'}]) as server:
+        llm_env(server)
+        client = LLMClient(model="m", cache=cache)
+        msgs = [{"role": "user", "content": "hi"}]
+        assert client.chat(msgs) == client.chat(msgs) == '{"x": 1}'
+    assert len(server.requests) == 1
+
+
+names = st.one_of(
+    st.text(max_size=30),
+    st.builds(
+        lambda v, o, t: f"{v}_{o}_in_{t}",
+        st.sampled_from(["put", "crack", "Heat", "stir"]),
+        st.sampled_from(["Tomato", "Oven", "egg", "Apple"]),
+        st.sampled_from(["Bowl", "Oven", "Pan"]),
+    ),
+    st.builds(
+        lambda v, o: f"{v}_{o}",
+        st.sampled_from(["pickup", "slice", "open", "fry"]),
+        st.sampled_from(["Tomato", "Oven", "Knife", "Dragon", "Fridge"]),
+    ),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    tasks=st.lists(names, min_size=1, max_size=6),
+    deps=st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), max_size=6),
+)
+def test_no_answer_can_emit_actions_or_objects_outside_the_scene(fp1, tasks, deps):
+    answer = {
+        "tasks": tasks,
+        "dependencies": [[tasks[a % len(tasks)], tasks[b % len(tasks)]] for a, b in deps],
+    }
+    graph, problems = check_decomposition(answer, fp1)
+    if graph is None:
+        assert problems
+        return
+    for task in graph.tasks:
+        assert task.verb in VERBS
+        assert all(fp1.has_type(t) for t in task.objects())
+        assert SubTask.parse(task.id) == task
