@@ -1,0 +1,142 @@
+"""The uncertain human: the paper's Algorithm 1 (Appendix C), seeded numpy only.
+
+theta = (mu 1.0, sigma 0.1, m in [0.7, 1.3], p_pause 0.5, d in [5, 15] s, offset in
+[0.3, 0.7] of the task, q_goal 1.0). A global speed multiplier kappa ~
+TruncNorm(mu, sigma, [m_min, m_max]) is drawn once per trial; each human task then
+takes kappa x its planned duration (1x with the calibration flag), at most one task
+holds a pause, and in goal-change mode the goal changes once, when the first human
+task ends. `HumanModel` hands these draws out task by task in the order Algorithm 1
+consumes them, so the closed loop and `simulate_human` (Algorithm 1 as written) agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.stats import truncnorm
+
+from heron.data_tables import data_table
+from heron.model import Frozen
+
+Mode = Literal["none", "pause", "goal_change"]
+
+
+class HumanParams(Frozen):
+    mu: float = 1.0
+    sigma: float = 0.1
+    m_min: float = 0.7
+    m_max: float = 1.3
+    p_pause: float = 0.5
+    d_min: float = 5.0
+    d_max: float = 15.0
+    q_goal: float = 1.0
+    o_min: float = 0.3
+    o_max: float = 0.7
+
+
+class TaskDraw(Frozen):
+    """What happens to one human task: its true duration, a pause, a goal change after it."""
+
+    base_duration: float
+    pause_offset: float | None = None
+    pause_duration: float = 0.0
+    goal_change_after: bool = False
+
+    @property
+    def actual_duration(self) -> float:
+        return self.base_duration + self.pause_duration
+
+
+@dataclass
+class HumanModel:
+    """One simulated person. Draws happen lazily, in Algorithm 1's order."""
+
+    rng: np.random.Generator
+    mode: Mode = "none"
+    params: HumanParams = field(default_factory=HumanParams)
+    calibration: bool = False
+    gen_async: bool = True
+    kappa: float = 0.0
+    index: int = 0
+    pause_triggered: bool = False
+    goal_triggered: bool = False
+
+    def __post_init__(self) -> None:
+        p = self.params
+        a, b = (p.m_min - p.mu) / p.sigma, (p.m_max - p.mu) / p.sigma
+        self.kappa = float(truncnorm.rvs(a, b, loc=p.mu, scale=p.sigma, random_state=self.rng))
+        self.trigger_idx = 0 if (self.gen_async and self.mode == "goal_change") else -1
+        self.p_pause_task = p.p_pause if (self.gen_async and self.mode == "pause") else 0.0
+        self.q_goal_eff = p.q_goal if (self.gen_async and self.mode == "goal_change") else 0.0
+
+    def next_task(self, planned_duration: float) -> TaskDraw:
+        """The draw for the next human task (Algorithm 1, lines 23-45)."""
+        p = self.params
+        base = planned_duration if self.calibration else self.kappa * planned_duration
+        pause_offset, pause_dur = None, 0.0
+        if self.mode == "pause" and not self.pause_triggered and self.rng.uniform(0, 1) < self.p_pause_task:
+            self.pause_triggered = True
+            pause_dur = float(self.rng.uniform(p.d_min, p.d_max))
+            pause_offset = float(self.rng.uniform(p.o_min, p.o_max)) * base
+        goal = False
+        if (
+            self.gen_async
+            and self.mode == "goal_change"
+            and not self.goal_triggered
+            and self.index == self.trigger_idx
+        ):
+            if self.rng.uniform(0, 1) < self.q_goal_eff:
+                self.goal_triggered = True
+                goal = True
+        self.index += 1
+        return TaskDraw(
+            base_duration=base, pause_offset=pause_offset, pause_duration=pause_dur, goal_change_after=goal
+        )
+
+
+def simulate_human(
+    schedule: list[tuple[str, float, float]],
+    rng: np.random.Generator,
+    mode: Mode = "none",
+    params: HumanParams | None = None,
+    calibration: bool = False,
+    gen_async: bool = True,
+) -> list[dict]:
+    """Algorithm 1 as written: the event log for a fixed human schedule (task, start, end)."""
+    model = HumanModel(
+        rng=rng, mode=mode, params=params or HumanParams(), calibration=calibration, gen_async=gen_async
+    )
+    events: list[dict] = []
+    for task, start, end in sorted(schedule, key=lambda x: x[1]):
+        draw = model.next_task(end - start)
+        events.append({"type": "human_task_actual_start", "task": task, "time": start})
+        if draw.pause_offset is not None:
+            events.append(
+                {
+                    "type": "human_interrupt_pause",
+                    "task": task,
+                    "time": start + draw.pause_offset,
+                    "duration": draw.pause_duration,
+                }
+            )
+        actual_end = start + draw.actual_duration
+        events.append(
+            {
+                "type": "human_task_actual_end",
+                "task": task,
+                "time": actual_end,
+                "planned_start": start,
+                "planned_end": end,
+            }
+        )
+        if draw.goal_change_after:
+            events.append({"type": "human_interrupt_goal_change", "task": task, "time": actual_end})
+    return sorted(events, key=lambda e: e["time"])
+
+
+def goal_change_utterance(dish: str) -> str:
+    """What the simulated human says when changing their mind about `dish`."""
+    table = data_table("goal_changes.yaml")
+    return table.get(dish, f"make {dish}")

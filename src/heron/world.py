@@ -1,0 +1,228 @@
+"""The symbolic kitchen: object states on AI2-THOR semantics, preconditions and effects.
+
+State per object type of the task graph: where it is (a receptacle type, or the
+work area once fetched), and whether it is open, sliced, on (toggled) or cooked.
+Each sub-task checks its preconditions and applies its effects; a violated
+precondition is a failed step with a reason. Each sub-task also expands into
+AI2-THOR primitives (for Total Steps and `heron export --format ai2thor`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from heron.data_tables import data_table
+from heron.grounding import WORK_AREA_TYPE, choose_instance, default_work_area
+from heron.scene import Scene, SceneObject
+from heron.tasks import Condition, GoalSpec, SubTask
+
+WORK_AREA = "WorkArea"
+#: Interaction primitives per verb (GotoLocation, for moving, is not counted as a step).
+PRIMITIVES: dict[str, tuple[str, ...]] = {
+    "pickup": ("PickupObject", "PutObject"),
+    "put_in": ("PickupObject", "PutObject"),
+    "put_on": ("PickupObject", "PutObject"),
+    "open": ("OpenObject",),
+    "close": ("CloseObject",),
+    "slice": ("SliceObject",),
+    "toggle_on": ("ToggleObjectOn",),
+    "toggle_off": ("ToggleObjectOff",),
+    "heat": ("ToggleObjectOn", "ToggleObjectOff"),
+    "boil": ("ToggleObjectOn", "ToggleObjectOff"),
+}
+
+
+class StepFailed(Exception):
+    """A sub-task's precondition does not hold; the message says which and why."""
+
+
+@dataclass
+class World:
+    """Mutable state of one kitchen during one run; `copy()` for what-if checks."""
+
+    scene: Scene
+    where: dict[str, str] = field(default_factory=dict)
+    opened: set[str] = field(default_factory=set)
+    sliced: set[str] = field(default_factory=set)
+    switched_on: set[str] = field(default_factory=set)
+    cooked: set[str] = field(default_factory=set)
+    busy: dict[str, str] = field(default_factory=dict)
+    work_area: str | None = None
+    fetched: set[str] = field(default_factory=set)
+
+    @classmethod
+    def initial(cls, scene: Scene, work_area: str | None = None) -> World:
+        wa = scene.get(work_area) if work_area else default_work_area(scene)
+        world = cls(scene=scene, work_area=wa.id)
+        states = data_table("scene_states.json")["scenes"].get(scene.name.split(":")[0], {})
+        open_ids = set(states.get("initially_open", []))
+        on_ids = set(states.get("initially_on", []))
+        for type_name in scene.types():
+            obj = choose_instance(scene, type_name, wa)
+            parent = _parent(scene, obj)
+            world.where[type_name] = parent.type if parent else "Floor"
+            if obj.id in open_ids:
+                world.opened.add(type_name)
+            if obj.id in on_ids:
+                world.switched_on.add(type_name)
+        return world
+
+    def copy(self) -> World:
+        return World(
+            self.scene,
+            dict(self.where),
+            set(self.opened),
+            set(self.sliced),
+            set(self.switched_on),
+            set(self.cooked),
+            dict(self.busy),
+            self.work_area,
+            set(self.fetched),
+        )
+
+    def _enclosed(self, type_name: str) -> str | None:
+        """The closed container holding `type_name`, following containers outwards."""
+        seen = set()
+        current = self.where.get(type_name)
+        while current and current not in seen and current not in (WORK_AREA, "Floor"):
+            seen.add(current)
+            if self._openable(current) and current not in self.opened:
+                return current
+            current = self.where.get(current)
+        return None
+
+    def _openable(self, type_name: str) -> bool:
+        return self.scene.has_type(type_name) and any(o.openable for o in self.scene.of_type(type_name))
+
+    def check(self, task: SubTask) -> None:
+        """Raise StepFailed if `task` cannot start now."""
+        t, o, r = task.id, task.obj, task.target
+        if o in self.busy:
+            raise StepFailed(f"{t}: the {o} is being used by {self.busy[o]}")
+        shut = self._enclosed(o)
+        if task.verb in ("pickup", "put_in", "put_on", "slice") and shut:
+            raise StepFailed(f"{t}: the {o} is inside the closed {shut}; open it first")
+        if task.verb == "slice" and self.where.get(o) != WORK_AREA:
+            raise StepFailed(f"{t}: the {o} has not been fetched to the work area")
+        if task.verb in ("put_in", "put_on") and o not in self.fetched:
+            raise StepFailed(f"{t}: the {o} has not been fetched yet")
+        if task.verb in ("put_in", "put_on"):
+            assert r is not None
+            if r != WORK_AREA_TYPE and self._openable(r) and r not in self.opened:
+                raise StepFailed(f"{t}: the {r} is closed")
+            if r != WORK_AREA_TYPE and (shut_r := self._enclosed(r)):
+                raise StepFailed(f"{t}: the {r} is inside the closed {shut_r}")
+        if task.verb == "slice" and self.where.get("Knife") != WORK_AREA:
+            raise StepFailed(f"{t}: no knife has been fetched")
+        if task.verb == "open" and o in self.opened:
+            raise StepFailed(f"{t}: the {o} is already open")
+        if task.verb == "close" and o not in self.opened:
+            raise StepFailed(f"{t}: the {o} is not open")
+        if task.verb in ("open", "close") and not self._openable(o):
+            raise StepFailed(f"{t}: a {o} cannot be opened or closed")
+        if task.verb == "toggle_on" and o in self.switched_on:
+            raise StepFailed(f"{t}: the {o} is already on")
+        if task.verb == "toggle_off" and o not in self.switched_on:
+            raise StepFailed(f"{t}: the {o} is not on")
+        if task.verb in ("heat", "boil"):
+            assert r is not None
+            if self.where.get(o) != r:
+                raise StepFailed(f"{t}: the {o} is not in or on the {r}")
+            if self._openable(r) and r in self.opened:
+                raise StepFailed(f"{t}: close the {r} before heating")
+
+    def start(self, task: SubTask, agent: str) -> None:
+        self.check(task)
+        self.busy[task.obj] = agent
+
+    def finish(self, task: SubTask) -> None:
+        """Apply the effects of a finished task."""
+        self.busy.pop(task.obj, None)
+        o, r = task.obj, task.target
+        if task.verb == "pickup":
+            self.where[o] = WORK_AREA
+            self.fetched.add(o)
+        elif task.verb in ("put_in", "put_on"):
+            assert r is not None
+            self.where[o] = WORK_AREA if r == WORK_AREA_TYPE else r
+        elif task.verb == "open":
+            self.opened.add(o)
+        elif task.verb == "close":
+            self.opened.discard(o)
+        elif task.verb == "slice":
+            self.sliced.add(o)
+        elif task.verb == "toggle_on":
+            self.switched_on.add(o)
+        elif task.verb == "toggle_off":
+            self.switched_on.discard(o)
+        elif task.verb in ("heat", "boil"):
+            self.cooked.add(o)
+            self.cooked.update(k for k, v in self.where.items() if v == o)  # what is inside cooks too
+
+    def holds(self, cond: Condition) -> bool:
+        if cond.relation == "sliced":
+            return cond.obj in self.sliced
+        if cond.relation == "cooked":
+            return cond.obj in self.cooked
+        target = WORK_AREA if cond.target == WORK_AREA_TYPE else cond.target
+        inside = self.where.get(cond.obj) == target
+        return inside if cond.relation in ("in", "on") else not inside
+
+    def unmet(self, goal: GoalSpec | None) -> list[str]:
+        """Goal conditions the current state does not meet."""
+        return [str(c) for c in (goal.conditions if goal else ()) if not self.holds(c)]
+
+
+def _parent(scene: Scene, obj: SceneObject) -> SceneObject | None:
+    for ref in obj.parent_receptacles:
+        try:
+            return scene.get(ref)
+        except Exception:
+            continue
+    return None
+
+
+def primitive_count(task: SubTask) -> int:
+    """Interaction primitives of a sub-task (the paper's Total Steps counts these)."""
+    return len(PRIMITIVES[task.verb])
+
+
+def ai2thor_actions(
+    task: SubTask, objects: dict[str, str], places: dict[str, dict], agent_index: int
+) -> list[dict]:
+    """`controller.step` payloads for one sub-task: teleports to places, then interactions.
+
+    `objects` maps object types to scene ids; `places` maps scene ids to an agent pose
+    (`position`, `rotation`) to stand at.
+    """
+    o = objects[task.obj]
+    r = objects.get(task.target or "")
+    wa = objects[WORK_AREA_TYPE]
+
+    def goto(target: str) -> dict:
+        pose = places[target]
+        return {
+            "action": "TeleportFull",
+            "agentId": agent_index,
+            "position": pose["position"],
+            "rotation": pose["rotation"],
+            "horizon": 30,
+            "standing": True,
+        }
+
+    def act(action: str, object_id: str) -> dict:
+        return {"action": action, "agentId": agent_index, "objectId": object_id, "forceAction": True}
+
+    if task.verb == "pickup":
+        return [goto(o), act("PickupObject", o), goto(wa), act("PutObject", wa)]
+    if task.verb in ("put_in", "put_on"):
+        dest = wa if task.target == WORK_AREA_TYPE else r
+        assert dest is not None
+        return [goto(wa), act("PickupObject", o), goto(dest), act("PutObject", dest)]
+    if task.verb in ("heat", "boil"):
+        assert r is not None
+        switch = r if task.verb == "heat" else objects.get("StoveBurner", r)
+        return [goto(switch), act("ToggleObjectOn", switch), act("ToggleObjectOff", switch)]
+    name = PRIMITIVES[task.verb][0]
+    where = wa if task.verb == "slice" else o
+    return [goto(where), act(name, o)]
