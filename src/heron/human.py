@@ -86,10 +86,9 @@ class HumanModel:
             and self.mode == "goal_change"
             and not self.goal_triggered
             and self.index == self.trigger_idx
-        ):
-            if self.rng.uniform(0, 1) < self.q_goal_eff:
-                self.goal_triggered = True
-                goal = True
+        ) and self.rng.uniform(0, 1) < self.q_goal_eff:
+            self.goal_triggered = True
+            goal = True
         self.index += 1
         return TaskDraw(
             base_duration=base, pause_offset=pause_offset, pause_duration=pause_dur, goal_change_after=goal

@@ -1,8 +1,10 @@
 # Physical process time of Heat_<Obj>_by_<Rec> and Boil_<Obj>_by_<Rec>, seconds.
-# The first row whose object and receptacle match (or are "*") wins.
+# The first row whose object and receptacle match (or are "*") wins; a row with
+# `contains` applies only when that ingredient was put in the object beforehand.
 # Values follow the paper's logs (Appendix G) where it gives them.
 - {verb: heat, object: Mug, by: Microwave, seconds: 60, note: "mug cake in the microwave (paper Task 2)"}
-- {verb: heat, object: Pot, by: StoveBurner, seconds: 900, note: "chicken stewed in a pot (paper Task 3)"}
+- {verb: heat, object: Pot, by: StoveBurner, contains: Chicken, seconds: 900, note: "chicken stewed in a pot (paper Task 3)"}
+- {verb: heat, object: Pot, by: StoveBurner, seconds: 120, note: "bringing the pot's water to the boil"}
 - {verb: heat, object: Pan, by: StoveBurner, seconds: 600, note: "grilling vegetables in a pan (paper Task 3)"}
 - {verb: boil, object: Pasta, by: Pot, seconds: 600, note: "boiling pasta (paper Task 4)"}
 - {verb: boil, object: Egg, by: Pot, seconds: 540, note: "hard-boiled egg"}

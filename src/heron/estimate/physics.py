@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import networkx as nx
+
 from heron.agents import AgentSpec, Team
 from heron.data_tables import data_table
 from heron.estimate import Estimate, Note
@@ -27,10 +29,15 @@ from heron.tasks import SubTask, TaskGraph
 _RESOURCE_VERBS = {"heat", "boil", "slice"}
 
 
-def cooking_seconds(task: SubTask) -> tuple[float, str]:
-    """Process time of a Heat/Boil task from the data table, with the row's note."""
+def cooking_seconds(task: SubTask, contents: frozenset[str] = frozenset()) -> tuple[float, str]:
+    """Process time of a Heat/Boil task from the data table, with the row's note.
+
+    `contents`: what was put in the heated object before (a pot with chicken stews long).
+    """
     for row in data_table("cooking_times.yaml"):
         if row["verb"] != task.verb:
+            continue
+        if "contains" in row and row["contains"] not in contents:
             continue
         if row["object"] in ("*", task.obj) and row["by"] in ("*", task.target):
             return float(row["seconds"]), str(row.get("note", ""))
@@ -82,11 +89,14 @@ class PhysicsEstimator:
 
         notes: list[Note] = []
         tasks: list[ProblemTask] = []
+        digraph = graph.digraph()
         for task in graph.tasks:
             g = grounding[task.id]
             durations: dict[str, float] = {}
+            earlier = [graph.get(a) for a in nx.ancestors(digraph, task.id)]
+            contents = frozenset(t.obj for t in earlier if t.verb == "put_in" and t.target == task.obj)
             for agent in team.agents:
-                note = self._task_note(task, g, agent, place, grid)
+                note = self._task_note(task, g, agent, place, grid, contents)
                 notes.append(note)
                 if note.capable and note.seconds is not None:
                     durations[agent.id] = round(note.seconds, 3)
@@ -134,7 +144,9 @@ class PhysicsEstimator:
                     between.append((origin, dest, t))
         return AgentTravel(from_start=from_start, between=tuple(between))
 
-    def _task_note(self, task: SubTask, g: Grounding, agent: AgentSpec, place, grid: NavGrid) -> Note:
+    def _task_note(
+        self, task: SubTask, g: Grounding, agent: AgentSpec, place, grid: NavGrid, contents: frozenset[str]
+    ) -> Note:
         forbidden = capability_rule(task, agent)
         if forbidden:
             return Note(task=task.id, agent=agent.id, capable=False, reason=f"rule: {forbidden}")
@@ -150,7 +162,7 @@ class PhysicsEstimator:
                     )
                 continue
             if phase == "cook":
-                seconds, why = cooking_seconds(task)
+                seconds, why = cooking_seconds(task, contents)
                 parts.append((f"cooking ({why})", seconds))
                 continue
             at = g.start if step["at"] == "start" else g.end

@@ -1,0 +1,385 @@
+"""The closed loop: a Session is a state machine fed by events.
+
+Events: task started, task done, progress report, pause, resume, new utterance.
+The Session keeps the world state, what is done and running, the human's observed
+rate, and the current schedule; it re-plans on the verifier's triggers:
+
+- xi1 (performance): when a robot finishes a task, the human reports progress on the
+  parallel task; if the implied duration differs from the plan by more than epsilon,
+  the human's remaining durations are rescaled by the observed rate (a running
+  estimate over every finished human task) and the schedule is re-solved;
+- xi2 (pause): the human is unavailable until resume; re-solve;
+- xi3 (goal change): the new utterance is decomposed against the current state; what
+  is done stays done, what the new goal contradicts is undone; re-estimate, re-solve.
+
+Done and running tasks never move. Every handled event and every re-plan is logged
+(JSON lines), so `replay` feeds the same events to a fresh Session and gets the same
+run. The same code serves simulated trials (heron.simulate), replays and live use.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from heron.agents import Team
+from heron.decompose.recipes import RecipeDecomposer
+from heron.estimate import Estimate, Estimator
+from heron.estimate.physics import PhysicsEstimator
+from heron.model import Frozen
+from heron.problem import AgentTravel, Problem, RunningTask, Schedule
+from heron.scene import Scene
+from heron.schedule import get_scheduler
+from heron.schedule.cpsat import CpSatScheduler
+from heron.tasks import SubTask, TaskGraph
+from heron.world import StepFailed, World, primitive_count
+
+Trigger = Literal["initial", "performance", "pause", "resume", "goal_change", "step"]
+
+
+class SessionConfig(Frozen):
+    """How a Session plans and reacts (HERON's defaults; baselines change them)."""
+
+    solver: str = "cpsat"
+    time_limit: float = 10.0
+    epsilon: float = 1.0
+    execution: Literal["event", "time"] = "event"
+    replan_on: tuple[str, ...] = ("performance", "pause", "goal_change")
+    goal_changes: Literal["replan", "ignore"] = "replan"
+
+
+@dataclass
+class Executed:
+    task: str
+    agent: str
+    start: float
+    end: float | None = None
+    travel: float = 0.0
+    planned: float = 0.0  # the planner's duration when it started (human: x rate), pauses included
+    paused: float = 0.0
+
+
+@dataclass
+class Replan:
+    time: float
+    trigger: str
+    count: int
+    schedule: Schedule
+
+
+@dataclass
+class Session:
+    """One collaboration run. Drivers call the event methods in time order."""
+
+    scene: Scene
+    team: Team
+    graph: TaskGraph
+    config: SessionConfig = field(default_factory=SessionConfig)
+    estimator: Estimator = field(default_factory=PhysicsEstimator)
+    decomposer: Any = field(default_factory=RecipeDecomposer)
+    world: World = field(init=False)
+    estimate: Estimate = field(init=False)
+    schedule: Schedule = field(init=False)
+    done: dict[str, Executed] = field(default_factory=dict)
+    running: dict[str, Executed] = field(default_factory=dict)
+    failures: list[str] = field(default_factory=list)
+    violations: list[str] = field(default_factory=list)
+    replans: list[Replan] = field(default_factory=list)
+    events: list[dict] = field(default_factory=list)
+    rates: dict[str, float] = field(default_factory=dict)
+    observed: dict[str, list[float]] = field(default_factory=dict)
+    paused_until: dict[str, float] = field(default_factory=dict)
+    location: dict[str, str | None] = field(default_factory=dict)
+    now: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.world = World.initial(self.scene)
+        self.rates = {a.id: 1.0 for a in self.team.agents if a.kind == "human"}
+        self.observed = {h: [] for h in self.rates}
+        self.location = {a.id: None for a in self.team.agents}
+        self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
+        self._log(
+            "session_start", goal=self.graph.goal.utterance if self.graph.goal else "", tasks=self.graph.ids()
+        )
+        self._replan("initial")
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def problem(self) -> Problem:
+        return self.estimate.problem
+
+    def kind(self, agent: str) -> str:
+        return self.team.get(agent).kind
+
+    def remaining_for(self, agent: str) -> list[str]:
+        """The agent's scheduled tasks not yet started, in schedule order."""
+        taken = set(self.done) | {e.task for e in self.running.values()}
+        seq = [e for e in self.schedule.entries if e.agent == agent and e.task not in taken]
+        return [e.task for e in sorted(seq, key=lambda e: (e.start, e.task))]
+
+    def planned_start(self, task: str) -> float | None:
+        return next((e.start for e in self.schedule.entries if e.task == task), None)
+
+    def preds_done(self, task: str) -> bool:
+        return all(a in self.done for a, b in self.graph.deps if b == task)
+
+    def planned_duration(self, task: str, agent: str) -> float:
+        """The planner's duration for `task` on `agent` (human: x observed rate)."""
+        base = self.problem.task(task).duration.get(agent)
+        if base is None:  # a task the planner thinks the agent cannot do
+            base = max(self.problem.task(task).duration.values(), default=0.0)
+        return base * self.rates.get(agent, 1.0)
+
+    def finished(self) -> bool:
+        """Every task of the current goal is done (or can no longer be)."""
+        return all(t in self.done for t in self.graph.ids()) and not self.running
+
+    def busy_time(self, kind: str) -> float:
+        return sum((e.end or 0.0) - e.start for e in self.done.values() if self.kind(e.agent) == kind)
+
+    # ------------------------------------------------------------------ events
+    def start(self, task: str, agent: str, t: float, travel: float = 0.0) -> bool:
+        """Agent begins `task` at `t`; False (and a recorded failure) if it cannot."""
+        self.now = max(self.now, t)
+        self._log("task_started", task=task, agent=agent, travel=round(travel, 6))
+        missing = [a for a, b in self.graph.deps if b == task and a not in self.done]
+        if missing:
+            self.violations.append(f"{task} started at {t:.2f}s before {', '.join(missing)} finished")
+        try:
+            self.world.start(self.graph.get(task), agent)
+        except StepFailed as exc:
+            self.failures.append(str(exc))
+            self._log("task_failed", task=task, agent=agent, reason=str(exc))
+            return False
+        self.running[agent] = Executed(
+            task, agent, t, travel=travel, planned=self.planned_duration(task, agent)
+        )
+        return True
+
+    def fail(self, task: str, agent: str, t: float, reason: str) -> None:
+        """A task could not be done at all (e.g. the agent is truly incapable)."""
+        self.now = max(self.now, t)
+        self.running.pop(agent, None)
+        if task in self.graph.ids():
+            self.world.busy.pop(self.graph.get(task).obj, None)
+        self.failures.append(reason)
+        self._log("task_failed", task=task, agent=agent, reason=reason)
+
+    def finish(self, agent: str, t: float, paused: float = 0.0) -> Executed:
+        """Agent finishes its running task at `t` (`paused`: seconds of pause inside it)."""
+        self.now = max(self.now, t)
+        ex = self.running.pop(agent)
+        ex.end = t
+        task = SubTask.parse(ex.task) if ex.task not in self.graph.ids() else self.graph.get(ex.task)
+        self.world.finish(task)
+        self.done[ex.task] = ex
+        self.location[agent] = self._end_location(ex.task)
+        self._log("task_done", task=ex.task, agent=agent, paused=round(paused, 6))
+        if agent in self.rates:
+            base = self.problem.task(ex.task).duration.get(agent) if ex.task in self._problem_ids() else None
+            if base:
+                self.observed[agent].append((t - ex.start - paused) / base)
+        return ex
+
+    def report_progress(self, human: str, t: float, implied_total: float) -> bool:
+        """xi1: the human says how long their current (or last) task takes in all."""
+        self.now = max(self.now, t)
+        self._log("progress", agent=human, implied_total=round(implied_total, 6))
+        ex = self.running.get(human)
+        planned = ex.planned if ex else None
+        if planned is None:
+            last = [e for e in self.done.values() if e.agent == human]
+            if not last:
+                return False
+            planned = max(last, key=lambda e: e.end or 0.0).planned
+        if abs(implied_total - planned) <= self.config.epsilon or "performance" not in self.config.replan_on:
+            return False
+        base = (
+            self.problem.task(ex.task).duration.get(human) if ex and ex.task in self._problem_ids() else None
+        )
+        samples = list(self.observed[human])
+        if base and ex is not None:
+            samples.append((implied_total - ex.paused) / base)
+        if samples:
+            self.rates[human] = sum(samples) / len(samples)
+        if ex is not None:
+            ex.planned = implied_total
+        self._replan("performance")
+        return True
+
+    def pause(self, human: str, t: float, duration: float) -> None:
+        """xi2: the human stops for `duration` seconds."""
+        self.now = max(self.now, t)
+        self.paused_until[human] = t + duration
+        self._log("pause", agent=human, duration=round(duration, 6))
+        ex = self.running.get(human)
+        if ex is not None:
+            ex.planned += duration
+            ex.paused += duration
+        if "pause" in self.config.replan_on:
+            self._replan("pause")
+
+    def resume(self, human: str, t: float) -> None:
+        self.now = max(self.now, t)
+        self.paused_until.pop(human, None)
+        self._log("resume", agent=human)
+
+    def utterance(self, text: str, t: float) -> None:
+        """xi3: a new instruction; re-decompose against the current state and re-plan."""
+        self.now = max(self.now, t)
+        self._log("utterance", text=text)
+        if self.config.goal_changes == "ignore" or "goal_change" not in self.config.replan_on:
+            return
+        new = self.decomposer.decompose(text, self.scene, current=self.graph.goal)
+        self.graph = self._merge(new)
+        self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
+        self._replan("goal_change")
+
+    def step_replan(self, t: float) -> None:
+        """Re-plan now (for step-wise policies that re-decide after every step)."""
+        self.now = max(self.now, t)
+        self._replan("step")
+
+    # ------------------------------------------------------------------ planning
+    def _problem_ids(self) -> set[str]:
+        return {t.id for t in self.problem.tasks}
+
+    def _end_location(self, task: str) -> str | None:
+        if task in self._problem_ids():
+            return self.problem.task(task).end_location
+        return None
+
+    def _merge(self, new: TaskGraph) -> TaskGraph:
+        """Done stays done; undo what the new goal contradicts (take things back out)."""
+        world = self.world.copy()
+        running_tasks = [e.task for e in self.running.values()]
+        for task in running_tasks:
+            world.finish(self.graph.get(task))
+        extra: list[SubTask] = []
+        deps = list(new.deps)
+        used = set(new.ids()) | set(self.done) | set(running_tasks)
+        for cond in new.goal.conditions if new.goal else ():
+            if cond.relation in ("not_in", "not_on") and not world.holds(cond):
+                n = 2
+                while f"pickup_{cond.obj}_{n}" in used:
+                    n += 1
+                undo = SubTask(verb="pickup", obj=cond.obj, index=n)
+                used.add(undo.id)
+                extra.append(undo)
+                deps += [(r, undo.id) for r in running_tasks if cond.obj in self.graph.get(r).objects()]
+        tasks = (*new.tasks, *extra)
+        # A running task the new goal no longer lists is still finishing: keep it in the graph.
+        keep = [self.graph.get(r) for r in running_tasks if r not in {t.id for t in tasks}]
+        tasks = (*tasks, *keep)
+        ids = {t.id for t in tasks}
+        done = set(self.done)
+        deps = [(a, b) for a, b in deps if a in ids and b in ids and not (b in done and a not in done)]
+        merged = TaskGraph(tasks=tasks, deps=tuple(dict.fromkeys(deps)), goal=new.goal)
+        return merged
+
+    def _replan(self, trigger: str) -> None:
+        problem = self._current_problem()
+        scheduler = get_scheduler(self.config.solver)
+        if isinstance(scheduler, CpSatScheduler):
+            scheduler.workers = 1  # same events, same schedules: one deterministic worker
+        previous = self.schedule if self.replans else None
+        schedule = scheduler.solve(problem, time_limit=self.config.time_limit, hint=previous)
+        if not schedule.has_solution:
+            self.failures.append(f"re-plan at {self.now:.2f}s ({trigger}) failed: {schedule.reason}")
+        self.schedule = schedule
+        count = len(self.replans)
+        self.replans.append(Replan(self.now, trigger, count, schedule))
+        self._log(
+            "replan",
+            trigger=trigger,
+            count=count,
+            status=schedule.status,
+            makespan=schedule.makespan,
+            solve_seconds=round(schedule.solve_seconds, 6),
+        )
+
+    def _current_problem(self) -> Problem:
+        """The estimate's problem as of now: done, running, availability, rates, positions."""
+        base = self.problem
+        ids = {t.id for t in base.tasks}
+        done = tuple(t.id for t in base.tasks if t.id in self.done)
+        running = []
+        for agent, ex in self.running.items():
+            if ex.task in ids and ex.task not in self.done:
+                remaining = max(0.001, ex.start + ex.planned - self.now)
+                running.append(RunningTask(task=ex.task, agent=agent, remaining=round(remaining, 3)))
+        tasks = []
+        for t in base.tasks:
+            durations = {a: round(d * self.rates.get(a, 1.0), 3) for a, d in t.duration.items()}
+            for run in running:  # a running task stays on its agent even if the plan thought otherwise
+                if run.task == t.id and run.agent not in durations:
+                    durations[run.agent] = run.remaining
+            tasks.append(t.replace(duration=durations))
+        done_set = set(done)
+        running_ids = {r.task for r in running}
+        deps = tuple(
+            (a, b)
+            for a, b in base.deps
+            if not (b in done_set and a not in done_set) and not (b in running_ids and a not in done_set)
+        )
+        available = {
+            a: max(self.now, until)
+            for a, until in self.paused_until.items()
+            if until > self.now and a not in {r.agent for r in running}
+        }
+        travel = {}
+        for agent, table in base.travel.items():
+            here = self.location.get(agent)
+            if here is None and not self.done:
+                travel[agent] = table
+                continue
+            if agent in self.running and self.running[agent].task in ids:
+                here = base.task(self.running[agent].task).end_location
+            from_start = (
+                {loc: table.time(here, loc) for loc in table.from_start} if here else table.from_start
+            )
+            travel[agent] = AgentTravel(from_start=from_start, between=table.between)
+        return base.replace(
+            tasks=tuple(tasks),
+            deps=deps,
+            done=done,
+            running=tuple(running),
+            available_from=available,
+            now=round(self.now, 3),
+            travel=travel,
+        )
+
+    # ------------------------------------------------------------------ results
+    def results(self) -> dict:
+        """The paper's FINAL RESULTS fields, plus the checklist view."""
+        final = self.graph.ids()
+        completed = [t for t in final if t in self.done]
+        unmet = self.world.unmet(self.graph.goal)
+        human, robot = self.busy_time("human"), self.busy_time("robot")
+        balance = min(human, robot) / max(human, robot) if max(human, robot) > 0 else 0.0
+        checklist = len(completed) == len(final)
+        success = checklist and not self.failures and not self.violations and not unmet
+        return {
+            "success": success,
+            "final_makespan": max((e.end or 0.0 for e in self.done.values()), default=0.0),
+            "replanning_count": len(self.replans) - 1,
+            "transport_rate": len(completed) / len(final) if final else 1.0,
+            "balance": balance,
+            "total_steps": sum(primitive_count(SubTask.parse(t)) for t in self.done),
+            "checklist_complete": checklist,
+            "goal_met": not unmet,
+            "unmet_conditions": unmet,
+            "failures": list(self.failures),
+            "violations": list(self.violations),
+        }
+
+    def _log(self, kind: str, **data: Any) -> None:
+        self.events.append({"t": round(self.now, 6), "type": kind, **data})
+
+    def write_log(self, path: str | Path, header: dict) -> None:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(json.dumps({"type": "header", **header}) + "\n")
+            for event in self.events:
+                fh.write(json.dumps(event) + "\n")

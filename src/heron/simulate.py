@@ -1,0 +1,201 @@
+"""Simulated trials: the Session driven by a SimPy clock, the world and the human on the truth.
+
+The planner sees its estimates; the simulation runs on the ground truth: the
+paper's Table 3 reference durations for pickup, put on/in, open and close, the
+physics estimate for the rest, each human's speed multiplier and pause from the
+human model (Algorithm 1), physics travel, and the true capability map. Agents start
+a task when its predecessors are done and they are free (event-triggered), or at the
+planned time (time-triggered, for static baselines).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import simpy
+
+from heron.agents import Team, default_team
+from heron.data_tables import data_table
+from heron.estimate.physics import PhysicsEstimator
+from heron.human import HumanModel, Mode, TaskDraw, goal_change_utterance
+from heron.scene import Scene
+from heron.session import Session, SessionConfig
+from heron.tasks import TaskGraph
+
+#: A trial never runs longer than this many times its first plan (nor hangs).
+MAX_TIME_FACTOR = 20.0
+
+
+@dataclass
+class GroundTruth:
+    """True durations, travel and capability for one scene and team."""
+
+    graph: TaskGraph
+    scene: Scene
+    team: Team
+    _physics: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.refresh(self.graph)
+
+    def refresh(self, graph: TaskGraph) -> None:
+        """Re-derive the truth for a (changed) task graph."""
+        est = PhysicsEstimator().estimate(graph, self.scene, self.team)
+        self._physics = {t.id: t for t in est.problem.tasks}
+        self.problem = est.problem
+        self.reasons = {(n.task, n.agent): n.reason for n in est.notes if not n.capable}
+
+    def duration(self, task: str, agent: str) -> float | None:
+        """True seconds of `task` for `agent` before human variability; None if incapable."""
+        ptask = self._physics.get(task)
+        if ptask is None or agent not in ptask.duration:
+            return None
+        verb = self.graph_verb(task)
+        reference = data_table("reference_durations.yaml")
+        return float(reference[verb]) if verb in reference else ptask.duration[agent]
+
+    def graph_verb(self, task: str) -> str:
+        from heron.tasks import SubTask
+
+        return SubTask.parse(task).verb
+
+    def travel(self, agent: str, origin: str | None, task: str) -> float:
+        ptask = self._physics.get(task)
+        return self.problem.travel_time(agent, origin, ptask.start_location if ptask else None)
+
+
+@dataclass
+class Trial:
+    session: Session
+    seed: int
+    mode: Mode
+    kappa: dict[str, float]
+
+    def results(self) -> dict:
+        return self.session.results()
+
+
+def simulate(
+    graph: TaskGraph,
+    scene: Scene,
+    team: Team | None = None,
+    seed: int = 0,
+    mode: Mode = "none",
+    config: SessionConfig | None = None,
+    session_factory=Session,
+    rng: np.random.Generator | None = None,
+) -> Trial:
+    """Run one trial to the end and return it (the Session holds log, replans, results)."""
+    team = team or default_team()
+    config = config or SessionConfig()
+    root = np.random.SeedSequence(seed)
+    humans = [a.id for a in team.agents if a.kind == "human"]
+    streams = root.spawn(len(humans))
+    models = {
+        h: HumanModel(rng=np.random.default_rng(s), mode=mode) for h, s in zip(humans, streams, strict=True)
+    }
+    session = session_factory(scene=scene, team=team, graph=graph, config=config)
+    truth = GroundTruth(graph=session.graph, scene=scene, team=team)
+    env = simpy.Environment()
+    state = {"changed": env.event(), "waiting": 0, "graph_ids": tuple(session.graph.ids())}
+    horizon = MAX_TIME_FACTOR * max(session.schedule.makespan or 60.0, 60.0)
+
+    def notify() -> None:
+        """Wake every waiting agent (they re-read the plan)."""
+        old = state["changed"]
+        state["changed"] = env.event()
+        state["waiting"] = 0
+        if not old.triggered:
+            old.succeed()
+
+    def notify_keep() -> None:
+        """Wake the others so they too see that nothing can move."""
+        old = state["changed"]
+        state["changed"] = env.event()
+        if not old.triggered:
+            old.succeed()
+
+    alive = [len(team.agents)]
+
+    def sync_truth() -> None:
+        if tuple(session.graph.ids()) != state["graph_ids"]:
+            truth.refresh(session.graph)
+            state["graph_ids"] = tuple(session.graph.ids())
+
+    def agent_process(agent: str):
+        kind = team.get(agent).kind
+        here: str | None = None
+        while True:
+            if session.finished() or env.now > horizon:
+                alive[0] -= 1
+                notify_keep()
+                return
+            queue = session.remaining_for(agent)
+            task = queue[0] if queue else None
+            if task is None or (config.execution == "event" and not session.preds_done(task)):
+                state["waiting"] += 1
+                if state["waiting"] >= alive[0] and not session.running:
+                    alive[0] -= 1
+                    state["waiting"] -= 1
+                    notify_keep()
+                    return  # nobody can move any more: the trial is over
+                yield state["changed"]
+                continue
+            if config.execution == "time":
+                planned = session.planned_start(task) or env.now
+                wait = planned - env.now - truth.travel(agent, here, task)
+                if wait > 1e-9:
+                    yield env.timeout(wait)
+            until = session.paused_until.get(agent)
+            if until is not None and until > env.now:
+                yield env.timeout(until - env.now)
+            travel = truth.travel(agent, here, task)
+            if travel > 0:
+                yield env.timeout(travel)
+            if task not in session.remaining_for(agent):
+                continue  # the plan changed while driving
+            true_dur = truth.duration(task, agent)
+            if true_dur is None:
+                session.start(task, agent, env.now, travel)
+                reason = truth.reasons.get((task, agent), "cannot do it")
+                session.fail(task, agent, env.now, f"{task}: {agent} cannot do it ({reason})")
+                notify()
+                continue
+            if not session.start(task, agent, env.now, travel):
+                notify()
+                continue
+            here = truth.problem.task(task).end_location if task in truth._physics else here
+            draw = TaskDraw(base_duration=true_dur)
+            if kind == "human":
+                draw = models[agent].next_task(true_dur)
+                current[agent] = (draw, False)
+            if draw.pause_offset is not None:
+                yield env.timeout(draw.pause_offset)
+                current[agent] = (draw, True)
+                session.pause(agent, env.now, draw.pause_duration)
+                notify()
+                yield env.timeout(draw.pause_duration)
+                session.resume(agent, env.now)
+                yield env.timeout(draw.base_duration - draw.pause_offset)
+            else:
+                yield env.timeout(draw.base_duration)
+            current.pop(agent, None)
+            session.finish(agent, env.now, paused=draw.pause_duration)
+            if kind == "robot":
+                for h, (hdraw, paused) in sorted(current.items()):
+                    if h in session.running:  # xi1: the human says how long their task takes in all
+                        session.report_progress(
+                            h, env.now, hdraw.base_duration + (hdraw.pause_duration if paused else 0)
+                        )
+            if draw.goal_change_after and session.graph.goal is not None:
+                session.utterance(goal_change_utterance(session.graph.goal.dish), env.now)
+                sync_truth()
+            notify()
+
+    current: dict[str, tuple[TaskDraw, bool]] = {}
+    for agent in team.agents:
+        env.process(agent_process(agent.id))
+    env.run(until=horizon)
+    kappa = {h: m.kappa for h, m in models.items()}
+    return Trial(session=session, seed=seed, mode=mode, kappa=kappa)
