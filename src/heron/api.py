@@ -179,3 +179,125 @@ def benchmark_scene(name: str) -> Scene:
     scene = load_scene(task["scene"])
     proxies = task.get("proxies") or {}
     return relabel(scene, proxies, name=f"{scene.name}:{name}") if proxies else scene
+
+
+def resolve_scene(ref: str) -> Scene:
+    """A scene by name or path, or a benchmark scene `FloorPlanN:task` with its proxies."""
+    if ":" in ref and not Path(ref).exists():
+        return benchmark_scene(ref.split(":", 1)[1])
+    return load_scene(ref)
+
+
+def simulate(
+    goal: str,
+    scene: Scene | str | None = None,
+    team: Team | str | Path | None = None,
+    seed: int = 0,
+    mode: str = "none",
+    time_limit: float = 2.0,
+    log: str | Path | None = None,
+):
+    """One simulated trial of a goal: the closed loop on the ground truth.
+
+    With no scene, a goal naming one of the paper's benchmark dishes runs on its
+    benchmark scene (proxies included), anything else on FloorPlan1.
+    """
+    from heron.decompose.recipes import parse_goal
+    from heron.session import SessionConfig
+    from heron.simulate import simulate as run_trial
+
+    if scene is None:
+        dish = parse_goal(goal).dish
+        names = {
+            "salad": "salad",
+            "baking": "baking",
+            "chicken with grilled vegetables": "chicken",
+            "tomato pasta": "pasta",
+        }
+        scene = benchmark_scene(names[dish]) if dish in names else load_scene("FloorPlan1")
+    scene = resolve_scene(scene) if isinstance(scene, str) else scene
+    team = load_team(team) if isinstance(team, str | Path) else (team or default_team())
+    graph = decompose(goal, scene)
+    config = SessionConfig(time_limit=time_limit)
+    trial = run_trial(graph, scene, team, seed=seed, mode=mode, config=config)  # type: ignore[arg-type]
+    if log is not None:
+        trial.session.write_log(
+            log,
+            header={
+                "goal": goal,
+                "scene": scene.name,
+                "seed": seed,
+                "mode": mode,
+                "team": team.model_dump(mode="json"),
+                "config": config.model_dump(mode="json"),
+                "graph": {
+                    **graph.to_paper_json(),
+                    "goal": graph.goal.model_dump(mode="json") if graph.goal else None,
+                },
+            },
+        )
+    return trial
+
+
+def replay(log: str | Path):
+    """Rebuild a session from its event log by feeding it the same events; returns (session, logged)."""
+    import json
+
+    from heron.session import INPUT_EVENTS, Session, SessionConfig, feed
+
+    lines = [json.loads(line) for line in Path(log).read_text(encoding="utf-8").splitlines() if line.strip()]
+    if not lines or lines[0].get("type") != "header":
+        raise GraphError(f"{log}: not a HERON event log (no header line)")
+    header = lines[0]
+    scene = resolve_scene(header["scene"])
+    team = Team.model_validate(header["team"])
+    graph_data = header["graph"]
+    graph = TaskGraph.from_names(graph_data["tasks"], graph_data["dependencies"])
+    if graph_data.get("goal"):
+        graph = graph.replace(goal=GoalSpec.model_validate(graph_data["goal"]))
+    session = Session(
+        scene=scene, team=team, graph=graph, config=SessionConfig.model_validate(header["config"])
+    )
+    for event in lines[1:]:
+        if event.get("type") in INPUT_EVENTS:
+            feed(session, event)
+    logged = next((e for e in lines if e.get("type") == "final"), None)
+    return session, header, logged
+
+
+def export_ai2thor(goal: str, scene: Scene | str = "FloorPlan1") -> dict:
+    """The plan of `goal` as AI2-THOR `controller.step` payloads in schedule order.
+
+    Each agent gets an `agentId` (multi-agent AI2-THOR); moving is a `TeleportFull`
+    to the reachable grid point next to the object, facing it.
+    """
+    import math
+
+    from heron.estimate.navigation import NavGrid
+    from heron.grounding import choose_instance, default_work_area
+    from heron.world import ai2thor_actions
+
+    scene = resolve_scene(scene) if isinstance(scene, str) else scene
+    result = plan(goal, scene)
+    grid = NavGrid(scene)
+    wa = default_work_area(scene)
+    types = {t for task in result.graph.tasks for t in task.objects()} | {"CounterTop"}
+    objects = {t: choose_instance(scene, t, wa).id for t in types}
+    places = {}
+    for obj_id in set(objects.values()) | {wa.id}:
+        obj = scene.get(obj_id)
+        idx, _ = grid.nearest(obj.position.x, obj.position.z)
+        x, z = grid.points[idx]
+        heading = math.degrees(math.atan2(obj.position.x - x, obj.position.z - z)) % 360
+        places[obj_id] = {
+            "position": {"x": float(x), "y": 0.9, "z": float(z)},
+            "rotation": {"x": 0, "y": round(heading, 1), "z": 0},
+        }
+    agent_index = {a.id: i for i, a in enumerate(result.problem.agents)}
+    steps = []
+    for entry in sorted(result.schedule.entries, key=lambda e: (e.start, e.agent)):
+        for action in ai2thor_actions(
+            result.graph.get(entry.task), objects, places, agent_index[entry.agent]
+        ):
+            steps.append({"task": entry.task, "agent": entry.agent, "start": entry.start, "step": action})
+    return {"scene": scene.name, "agents": list(agent_index), "steps": steps}

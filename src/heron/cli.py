@@ -145,6 +145,106 @@ def solve(
     _exit_for(schedule)
 
 
+@app.command()
+def simulate(
+    goal: Annotated[str, typer.Argument(help='what to make, e.g. "make a salad"')],
+    scene: Annotated[
+        str | None, typer.Option("--scene", help="scene name/path (default: the dish's benchmark scene)")
+    ] = None,
+    agents: Annotated[Path | None, typer.Option("--agents", help="team file (JSON/YAML)")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="seed of the human model")] = 0,
+    mode: Annotated[str, typer.Option("--mode", help="none | pause | goal_change")] = "none",
+    time_limit: TimeOpt = 2.0,
+    as_json: JsonOpt = False,
+    gantt_path: GanttOpt = None,
+    log: Annotated[Path | None, typer.Option("--log", help="write the event log (JSON lines)")] = None,
+) -> None:
+    """Run one simulated trial: plan, execute on the ground truth, verify, re-plan."""
+
+    if mode not in ("none", "pause", "goal_change"):
+        raise HeronError(f"unknown mode {mode!r}; use none, pause or goal_change")
+    trial = api.simulate(goal, scene, agents, seed=seed, mode=mode, time_limit=time_limit, log=log)
+    _report_trial(trial.session, goal, as_json, gantt_path)
+
+
+@app.command()
+def replay(
+    log: Annotated[Path, typer.Argument(help="event log written by `heron simulate --log`")],
+    as_json: JsonOpt = False,
+) -> None:
+    """Re-run a logged session from its events and check it ends as logged."""
+    session, header, logged = api.replay(log)
+    _report_trial(session, header["goal"], as_json, None)
+    if logged is not None:
+        now = session.results()
+        same = all(now[k] == logged[k] for k in now)
+        print("replay matches the log" if same else "replay DIFFERS from the log", file=sys.stderr)
+        if not same:
+            raise typer.Exit(1)
+
+
+def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) -> None:
+    from heron.session import format_trace
+
+    results = session.results()
+    if as_json:
+        payload = {
+            **results,
+            "final_tasks": session.graph.ids(),
+            "executed": [
+                {"task": e.task, "agent": e.agent, "start": e.start, "end": e.end}
+                for e in sorted(session.done.values(), key=lambda e: e.start)
+            ],
+            "replans": [
+                {"time": r.time, "trigger": r.trigger, "count": r.count} for r in session.replans[1:]
+            ],
+        }
+        out.print_json(json.dumps(payload))
+    else:
+        out.print(format_trace(session, goal), markup=False)
+    if gantt_path is not None:
+        from heron.problem import Entry, Schedule
+
+        entries = tuple(
+            Entry(task=e.task, agent=e.agent, start=e.start, end=e.end or e.start, travel=e.travel)
+            for e in session.done.values()
+        )
+        executed = Schedule(
+            status="FEASIBLE", makespan=results["final_makespan"], solver="executed", entries=entries
+        )
+        marks = [(r.time, f"re-plan {r.count}: {r.trigger}") for r in session.replans[1:]]
+        written = gantt(
+            executed,
+            gantt_path,
+            kinds={a.id: a.kind for a in session.team.agents},
+            title=f"Executed: {goal} (makespan {results['final_makespan']:.2f} s)",
+            marks=marks,
+        )
+        if not as_json:
+            out.print(f"Gantt chart written to {written}", markup=False)
+
+
+@app.command()
+def export(
+    goal: Annotated[str, typer.Argument(help='what to make, e.g. "make a salad"')],
+    scene: Annotated[
+        str, typer.Option("--scene", help="bundled scene name or scene JSON path")
+    ] = "FloorPlan1",
+    fmt: Annotated[str, typer.Option("--format", help="ai2thor")] = "ai2thor",
+    output: Annotated[Path | None, typer.Option("--out", help="file to write (default: stdout)")] = None,
+) -> None:
+    """Plan a goal and write each agent's steps as AI2-THOR `controller.step` payloads."""
+    if fmt != "ai2thor":
+        raise HeronError(f"unknown export format {fmt!r}; available: ai2thor")
+    payload = api.export_ai2thor(goal, scene)
+    text = json.dumps(payload, indent=2)
+    if output is None:
+        out.print(text, markup=False)
+    else:
+        output.write_text(text)
+        out.print(f"{len(payload['steps'])} controller.step payloads written to {output}", markup=False)
+
+
 def _maybe_gantt(schedule: Schedule, problem: Problem, path: Path | None, quiet: bool) -> None:
     if path is None or not schedule.has_solution:
         return

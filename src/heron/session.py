@@ -143,7 +143,7 @@ class Session:
     def start(self, task: str, agent: str, t: float, travel: float = 0.0) -> bool:
         """Agent begins `task` at `t`; False (and a recorded failure) if it cannot."""
         self.now = max(self.now, t)
-        self._log("task_started", task=task, agent=agent, travel=round(travel, 6))
+        self._log("task_started", task=task, agent=agent, travel=travel)
         missing = [a for a, b in self.graph.deps if b == task and a not in self.done]
         if missing:
             self.violations.append(f"{task} started at {t:.2f}s before {', '.join(missing)} finished")
@@ -165,7 +165,7 @@ class Session:
         if task in self.graph.ids():
             self.world.busy.pop(self.graph.get(task).obj, None)
         self.failures.append(reason)
-        self._log("task_failed", task=task, agent=agent, reason=reason)
+        self._log("task_incapable", task=task, agent=agent, reason=reason)
 
     def finish(self, agent: str, t: float, paused: float = 0.0) -> Executed:
         """Agent finishes its running task at `t` (`paused`: seconds of pause inside it)."""
@@ -176,7 +176,7 @@ class Session:
         self.world.finish(task)
         self.done[ex.task] = ex
         self.location[agent] = self._end_location(ex.task)
-        self._log("task_done", task=ex.task, agent=agent, paused=round(paused, 6))
+        self._log("task_done", task=ex.task, agent=agent, paused=paused)
         if agent in self.rates:
             base = self.problem.task(ex.task).duration.get(agent) if ex.task in self._problem_ids() else None
             if base:
@@ -186,7 +186,7 @@ class Session:
     def report_progress(self, human: str, t: float, implied_total: float) -> bool:
         """xi1: the human says how long their current (or last) task takes in all."""
         self.now = max(self.now, t)
-        self._log("progress", agent=human, implied_total=round(implied_total, 6))
+        self._log("progress", agent=human, implied_total=implied_total)
         ex = self.running.get(human)
         planned = ex.planned if ex else None
         if planned is None:
@@ -213,7 +213,7 @@ class Session:
         """xi2: the human stops for `duration` seconds."""
         self.now = max(self.now, t)
         self.paused_until[human] = t + duration
-        self._log("pause", agent=human, duration=round(duration, 6))
+        self._log("pause", agent=human, duration=duration)
         ex = self.running.get(human)
         if ex is not None:
             ex.planned += duration
@@ -282,8 +282,9 @@ class Session:
     def _replan(self, trigger: str) -> None:
         problem = self._current_problem()
         scheduler = get_scheduler(self.config.solver)
-        if isinstance(scheduler, CpSatScheduler):
-            scheduler.workers = 1  # same events, same schedules: one deterministic worker
+        if isinstance(scheduler, CpSatScheduler):  # same events, same schedules
+            scheduler.workers = 1
+            scheduler.deterministic = True
         previous = self.schedule if self.replans else None
         schedule = scheduler.solve(problem, time_limit=self.config.time_limit, hint=previous)
         if not schedule.has_solution:
@@ -376,10 +377,105 @@ class Session:
         }
 
     def _log(self, kind: str, **data: Any) -> None:
-        self.events.append({"t": round(self.now, 6), "type": kind, **data})
+        self.events.append({"t": self.now, "type": kind, **data})
 
     def write_log(self, path: str | Path, header: dict) -> None:
+        """Header (what is needed to rebuild the session), every event, then the results."""
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(json.dumps({"type": "header", **header}) + "\n")
             for event in self.events:
                 fh.write(json.dumps(event) + "\n")
+            fh.write(json.dumps({"type": "final", **self.results()}) + "\n")
+
+
+#: Logged events that come from outside the Session; replay feeds exactly these.
+INPUT_EVENTS = ("task_started", "task_incapable", "task_done", "progress", "pause", "resume", "utterance")
+
+
+def feed(session: Session, event: dict) -> None:
+    """Apply one logged input event to a session."""
+    t, kind = event["t"], event["type"]
+    if kind == "task_started":
+        session.start(event["task"], event["agent"], t, event.get("travel", 0.0))
+    elif kind == "task_incapable":
+        session.fail(event["task"], event["agent"], t, event["reason"])
+    elif kind == "task_done":
+        session.finish(event["agent"], t, paused=event.get("paused", 0.0))
+    elif kind == "progress":
+        session.report_progress(event["agent"], t, event["implied_total"])
+    elif kind == "pause":
+        session.pause(event["agent"], t, event["duration"])
+    elif kind == "resume":
+        session.resume(event["agent"], t)
+    elif kind == "utterance":
+        session.utterance(event["text"], t)
+
+
+def format_trace(session: Session, goal: str) -> str:
+    """A human-readable trace in the layout of the paper's logs (Appendix G)."""
+    bar = "=" * 45
+    out = [bar, "STARTING NEW EXPERIMENT", f"Goal: {goal!r}", bar, "", "--- Initial Plan & Ground Truth ---"]
+    replans = iter(session.replans)
+    done_by_time = sorted(session.done.values(), key=lambda e: e.end or 0.0)
+
+    def schedule_block(rp: Replan, until: float) -> list[str]:
+        s = rp.schedule
+        if not s.has_solution:
+            return [f"[Optimizer] No schedule (Status: {s.status}): {s.reason}"]
+        lines = [
+            f"[Optimizer] Solution found (Status: {s.status}).",
+            f"--- Optimal Schedule (from t={rp.time:.2f}s, Makespan: {s.makespan:.2f}s) ---",
+        ]
+        lines += [
+            f"- {e.task} | {e.agent} | {e.start:.2f} → {e.end:.2f}"
+            for e in sorted(s.entries, key=lambda e: (e.start, e.task))
+        ]
+        humans = [e for e in done_by_time if session.kind(e.agent) == "human" and rp.time <= e.start < until]
+        if humans:
+            lines += ["", "--- Human's Ground Truth Behavior ---"]
+            lines += [
+                f"- Task: {e.task} | Planned: {e.planned:.2f}s | Actual (GT): {(e.end or 0) - e.start:.2f}s "
+                f"| Actual End: {e.end:.2f}s"
+                for e in humans
+            ]
+        return lines
+
+    plans = list(replans)
+    for i, rp in enumerate(plans):
+        until = plans[i + 1].time if i + 1 < len(plans) else float("inf")
+        if i > 0:
+            cause = next(
+                (
+                    e
+                    for e in reversed(session.events)
+                    if e["type"] in ("pause", "utterance", "progress") and e["t"] <= rp.time + 1e-9
+                ),
+                None,
+            )
+            out.append("")
+            if rp.trigger == "goal_change" and cause:
+                out += [
+                    f"[SimManager @ t={rp.time:.2f}s] Event: 'human_interrupt_goal_change'",
+                    f">>> INTERRUPT: Human requested a goal change: {cause.get('text', '')!r}",
+                ]
+            elif rp.trigger == "pause" and cause:
+                out += [
+                    f"[SimManager @ t={rp.time:.2f}s] Event: 'human_interrupt_pause'",
+                    f">>> INTERRUPT: Human paused for {cause.get('duration', 0):.2f}s.",
+                ]
+            elif rp.trigger == "performance":
+                out += [
+                    f"[SimManager @ t={rp.time:.2f}s] Event: 'task_planned_end (robot)'",
+                    ">>> INTERRUPT: Human performance deviation detected.",
+                ]
+            else:
+                out.append(f"[SimManager @ t={rp.time:.2f}s] Event: {rp.trigger!r}")
+            out += [f"--- Triggering Dynamic Re-planning (Count: {rp.count}) ---"]
+        out += schedule_block(rp, until)
+    for failure in session.failures:
+        out.append(f"!!! FAILED: {failure}")
+    out += ["", bar, "EXPERIMENT FINISHED", bar, "--- FINAL RESULTS ---"]
+    res = session.results()
+    keys = ("success", "final_makespan", "replanning_count", "transport_rate", "balance", "total_steps")
+    out.append(json.dumps({k: res[k] for k in keys}, indent=2))
+    return "\n".join(out)

@@ -45,6 +45,9 @@ class CpSatScheduler:
     balance_weight: int = 1
     switch_weight: int = 1
     secondary_share: float = 0.3
+    #: Bound the search by CP-SAT's deterministic time instead of the clock, so the same
+    #: problem always gives the same schedule (the wall clock then caps it at 5x).
+    deterministic: bool = False
 
     def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
         t0 = time.perf_counter()
@@ -67,15 +70,15 @@ class CpSatScheduler:
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
         workers = 1 if small else self.workers
-        model = _Model(problem, hint_entries, lb)
+        model = _Model(problem, hint_entries, lb, self.deterministic)
         if small or not secondary:
             # One solve: makespan first by a weight larger than any secondary value can reach.
             scale = model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-            status, solver = model.run(time_limit - (time.perf_counter() - t0), workers, self.seed)
+            status, solver = model.run(self._budget(time_limit, t0), workers, self.seed)
         else:
             model.minimise_makespan()
             scale = 1
-            budget = time_limit - (time.perf_counter() - t0)
+            budget = self._budget(time_limit, t0)
             status, solver = model.run(budget * (1.0 - self.secondary_share), workers, self.seed)
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             if status == cp_model.INFEASIBLE:
@@ -94,7 +97,7 @@ class CpSatScheduler:
         bound_ms = int(solver.BestObjectiveBound()) // scale
         proven = status == cp_model.OPTIMAL
         entries = model.entries(solver)
-        remaining = time_limit - (time.perf_counter() - t0)
+        remaining = time_limit * self.secondary_share if self.deterministic else self._budget(time_limit, t0)
         if secondary and not small and remaining > 0.01:
             model.fix_makespan_and_refine(makespan_ms, self.balance_weight, self.switch_weight, entries)
             status2, solver2 = model.run(remaining, workers, self.seed, presolve=False)
@@ -112,6 +115,10 @@ class CpSatScheduler:
             entries=tuple(entries),
         )
 
+    def _budget(self, time_limit: float, t0: float) -> float:
+        """Time left; in deterministic mode the whole limit (it is CP-SAT's own clock)."""
+        return time_limit if self.deterministic else time_limit - (time.perf_counter() - t0)
+
     def _fallback(self, problem: Problem, greedy: list[Entry], lb: float, t0: float, why: str) -> Schedule:
         makespan = max([problem.now, *(e.end for e in greedy)])
         return Schedule(
@@ -128,8 +135,9 @@ class CpSatScheduler:
 class _Model:
     """The CP-SAT model of one Problem; built once, re-solved for the secondary objective."""
 
-    def __init__(self, problem: Problem, hint: list[Entry], lb: float) -> None:
+    def __init__(self, problem: Problem, hint: list[Entry], lb: float, deterministic: bool = False) -> None:
         self.problem = problem
+        self.deterministic = deterministic
         m = self.model = cp_model.CpModel()
         tasks = problem.open_tasks()
         self.task_ids = [t.id for t in tasks]
@@ -302,6 +310,9 @@ class _Model:
         """Solve; `presolve=False` for the refinement, whose presolve can overrun the limit."""
         solver = cp_model.CpSolver()
         solver.parameters.cp_model_presolve = presolve
+        if self.deterministic:
+            solver.parameters.max_deterministic_time = max(0.01, time_limit)
+            time_limit *= 5.0
         solver.parameters.max_time_in_seconds = max(0.01, time_limit)
         solver.parameters.num_workers = workers
         solver.parameters.random_seed = seed
