@@ -61,8 +61,17 @@ def gantt(
             )
     for t, label in marks or []:
         ax.axvline(t, color="crimson", linestyle="--", linewidth=1)
-        ax.text(t, 0.98, label, color="crimson", fontsize=7, rotation=90, va="top", ha="right",
-                transform=ax.get_xaxis_transform())
+        ax.text(
+            t,
+            0.98,
+            label,
+            color="crimson",
+            fontsize=7,
+            rotation=90,
+            va="top",
+            ha="right",
+            transform=ax.get_xaxis_transform(),
+        )
     ax.set_yticks(range(len(lanes)), lanes)
     ax.set_xlabel("time (s)")
     ax.invert_yaxis()

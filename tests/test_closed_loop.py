@@ -1,0 +1,218 @@
+"""The closed loop: world rules, Algorithm 1, verifier triggers, determinism, replay."""
+
+import json
+
+import numpy as np
+import pytest
+
+from heron.api import benchmark_scene, benchmark_task, replay, simulate
+from heron.decompose.recipes import RecipeDecomposer
+from heron.human import HumanModel, simulate_human
+from heron.session import Session, SessionConfig
+from heron.simulate import simulate as run_trial
+from heron.tasks import SubTask
+from heron.world import StepFailed, World
+
+TASKS = ["salad", "baking", "chicken", "pasta"]
+MODES = ["none", "pause", "goal_change"]
+
+
+def graph_for(task):
+    scene = benchmark_scene(task)
+    return RecipeDecomposer().decompose(benchmark_task(task)["goal"], scene), scene
+
+
+def test_world_preconditions_name_the_reason(fp1):
+    w = World.initial(fp1)
+    with pytest.raises(StepFailed, match="slice_Tomato: the Tomato has not been fetched"):
+        w.check(SubTask.parse("slice_Tomato"))
+    w.finish(SubTask.parse("pickup_Tomato"))
+    with pytest.raises(StepFailed, match="slice_Tomato: no knife has been fetched"):
+        w.check(SubTask.parse("slice_Tomato"))
+    with pytest.raises(StepFailed, match="inside the closed Drawer"):
+        w.check(SubTask.parse("pickup_Knife"))
+    w.finish(SubTask.parse("open_Drawer"))
+    w.finish(SubTask.parse("pickup_Knife"))
+    w.check(SubTask.parse("slice_Tomato"))
+    with pytest.raises(StepFailed, match="the Microwave is closed"):
+        w.finish(SubTask.parse("pickup_Mug"))
+        w.check(SubTask.parse("put_Mug_in_Microwave"))
+    w.finish(SubTask.parse("open_Microwave"))
+    w.finish(SubTask.parse("put_Mug_in_Microwave"))
+    with pytest.raises(StepFailed, match="close the Microwave before heating"):
+        w.check(SubTask.parse("Heat_Mug_by_Microwave"))
+
+
+def test_algorithm1_draws_by_hand():
+    # calibration: durations as planned; mode none: no pause, no goal change.
+    ev = simulate_human(
+        [("a", 0.0, 5.0), ("b", 5.0, 9.0)], np.random.default_rng(0), "none", calibration=True
+    )
+    ends = [e["time"] for e in ev if e["type"] == "human_task_actual_end"]
+    assert ends == [5.0, 9.0]
+    # kappa is one truncated-normal draw inside [0.7, 1.3], applied to every task.
+    model = HumanModel(rng=np.random.default_rng(5))
+    assert 0.7 <= model.kappa <= 1.3
+    assert model.next_task(10.0).base_duration == pytest.approx(10 * model.kappa)
+    assert model.next_task(4.0).base_duration == pytest.approx(4 * model.kappa)
+    # goal change: exactly once, after the first human task (q_goal = 1).
+    ev = simulate_human([("a", 0, 1), ("b", 1, 2), ("c", 2, 3)], np.random.default_rng(1), "goal_change")
+    changes = [e for e in ev if e["type"] == "human_interrupt_goal_change"]
+    assert [c["task"] for c in changes] == ["a"]
+    # pause: at most one, 5-15 s long, 30-70 % into its task.
+    for seed in range(30):
+        ev = simulate_human(
+            [(f"t{i}", i * 10.0, i * 10.0 + 10) for i in range(6)], np.random.default_rng(seed), "pause"
+        )
+        pauses = [e for e in ev if e["type"] == "human_interrupt_pause"]
+        assert len(pauses) <= 1
+        for p in pauses:
+            start = next(
+                e["time"] for e in ev if e["type"] == "human_task_actual_start" and e["task"] == p["task"]
+            )
+            assert 5 <= p["duration"] <= 15
+            assert 0.3 * 0.7 * 10 <= p["time"] - start <= 0.7 * 1.3 * 10
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_same_seed_same_trace(mode):
+    graph, scene = graph_for("salad")
+    a = run_trial(graph, scene, seed=11, mode=mode, config=SessionConfig(time_limit=1.0))
+    b = run_trial(graph, scene, seed=11, mode=mode, config=SessionConfig(time_limit=1.0))
+    strip = lambda evs: [{k: v for k, v in e.items() if k != "solve_seconds"} for e in evs]  # noqa: E731
+    assert strip(a.session.events) == strip(b.session.events)
+    assert a.results() == b.results()
+    c = run_trial(graph, scene, seed=12, mode=mode, config=SessionConfig(time_limit=1.0))
+    assert c.kappa != a.kappa
+
+
+@pytest.mark.parametrize("task", TASKS)
+@pytest.mark.parametrize("mode", MODES)
+def test_every_trial_ends_valid_and_meets_the_final_goal(task, mode):
+    graph, scene = graph_for(task)
+    seeds = range(20)
+    for seed in seeds:
+        trial = run_trial(graph, scene, seed=seed, mode=mode, config=SessionConfig(time_limit=0.5))
+        s, r = trial.session, trial.results()
+        assert r["failures"] == [] and r["violations"] == [], (seed, r)
+        for ex in s.done.values():  # no task started before its predecessors were done
+            for a, b in s.graph.deps:
+                if b == ex.task and a in s.done:
+                    assert s.done[a].end <= ex.start + 1e-9
+        assert r["goal_met"] and r["success"], (seed, r["unmet_conditions"])
+        if mode == "goal_change":
+            assert any(rp.trigger == "goal_change" for rp in s.replans)
+            if task == "salad":
+                assert s.world.where.get("Apple") != "Bowl"
+                assert not any(t.startswith("put_Apple") for t in s.graph.ids())
+
+
+def _slow_team():
+    from heron.agents import default_team
+
+    return default_team()
+
+
+def test_slow_human_triggers_xi1_and_beats_the_stale_schedule():
+    graph, scene = graph_for("salad")
+
+    class Slow(HumanModel):
+        def __post_init__(self):
+            super().__post_init__()
+            self.kappa = 1.3
+
+    import heron.simulate as sim
+
+    original = sim.HumanModel
+    sim.HumanModel = Slow
+    try:
+        adaptive = run_trial(graph, scene, seed=0, mode="none", config=SessionConfig(time_limit=1.0))
+        stale = run_trial(
+            graph, scene, seed=0, mode="none", config=SessionConfig(time_limit=1.0, replan_on=())
+        )
+    finally:
+        sim.HumanModel = original
+    assert any(rp.trigger == "performance" for rp in adaptive.session.replans)
+    assert stale.session.replans[-1].trigger == "initial"
+    assert adaptive.results()["success"] and stale.results()["success"]
+    assert adaptive.results()["final_makespan"] <= stale.results()["final_makespan"] + 1e-6
+
+
+def test_pause_makes_the_human_unavailable_and_rearranges_the_robot(fp1):
+    graph, scene = graph_for("salad")
+    session = Session(scene=scene, team=_slow_team(), graph=graph, config=SessionConfig(time_limit=1.0))
+    first = session.schedule
+    human_first = next(e for e in sorted(first.entries, key=lambda e: e.start) if e.agent == "human")
+    session.start(human_first.task, "human", human_first.start)
+    session.pause("human", human_first.start + 1.0, 30.0)
+    after = session.schedule
+    assert session.replans[-1].trigger == "pause"
+    kept = after.entry(human_first.task)
+    assert kept.agent == "human" and kept.end >= human_first.start + 1.0 + 30.0 - 1e-3
+    # Nothing else of the human's starts before the pause is over.
+    assert all(
+        e.start >= human_first.start + 31.0 - 1e-3
+        for e in after.entries
+        if e.agent == "human" and e.task != human_first.task
+    )
+    robot_before = [e.task for e in sorted(first.entries, key=lambda e: e.start) if e.agent == "robot"]
+    robot_after = [e.task for e in sorted(after.entries, key=lambda e: e.start) if e.agent == "robot"]
+    assert robot_before != robot_after  # the robot takes over work around the pause
+
+
+def test_replay_reproduces_the_run(tmp_path):
+    log = tmp_path / "run.jsonl"
+    trial = simulate("make a salad", seed=3, mode="goal_change", log=log)
+    session, header, logged = replay(log)
+    assert session.results() == trial.results()
+    assert {k: logged[k] for k in trial.results()} == json.loads(json.dumps(trial.results()))
+    assert header["mode"] == "goal_change"
+
+
+def test_cli_simulate_json_fields_and_replay(run_cli, tmp_path):
+    log = tmp_path / "s.jsonl"
+    code, out, err = run_cli(
+        "simulate",
+        "make a salad",
+        "--seed",
+        "2",
+        "--mode",
+        "pause",
+        "--json",
+        "--log",
+        log,
+        "--gantt",
+        tmp_path / "g.png",
+    )
+    assert code == 0, err
+    data = json.loads(out)
+    assert {
+        "success",
+        "final_makespan",
+        "replanning_count",
+        "transport_rate",
+        "balance",
+        "total_steps",
+        "final_tasks",
+        "executed",
+        "replans",
+    } <= set(data)
+    assert all({"time", "trigger", "count"} <= set(r) for r in data["replans"])
+    code, out, err = run_cli("replay", log)
+    assert code == 0 and "replay matches the log" in err
+    assert "STARTING NEW EXPERIMENT" in out and "FINAL RESULTS" in out
+    code, out, err = run_cli("simulate", "make a salad", "--mode", "panic")
+    assert code == 2 and "unknown mode" in err
+
+
+def test_export_ai2thor_payloads(run_cli):
+    code, out, _ = run_cli("export", "make a salad", "--format", "ai2thor")
+    assert code == 0
+    data = json.loads(out)
+    actions = {s["step"]["action"] for s in data["steps"]}
+    assert {"TeleportFull", "PickupObject", "PutObject", "SliceObject", "OpenObject"} <= actions
+    ids = {s["step"].get("objectId") for s in data["steps"]} - {None}
+    from heron.scene import load_scene
+
+    scene = load_scene("FloorPlan1")
+    assert all(scene.get(i).id == i for i in ids)
