@@ -63,11 +63,53 @@ def lower_bound(problem: Problem, lp: bool = True) -> float:
     busy = sum(fastest(problem, t.id) for t in tasks)
     usable = [(r, a) for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None]
     load = (busy + sum(r for r, _ in usable)) / max(1, len(usable))
-    return max(path, load, assignment_lp_bound(problem) if lp else 0.0, problem.now)
+    tail: dict[str, float] = {}
+    for tid in reversed(list(nx.topological_sort(g))):
+        tail[tid] = max((fastest(problem, s) + tail[s] for s in g.successors(tid)), default=0.0)
+    head = {tid: finish[tid] - fastest(problem, tid) for tid in finish}
+    hbt = head_body_tail_bound(problem, head, tail, {a for _, a in usable})
+    return max(path, load, hbt, assignment_lp_bound(problem) if lp else 0.0, problem.now)
+
+
+def head_body_tail_bound(
+    problem: Problem, head: dict[str, float], tail: dict[str, float], usable: set[str]
+) -> float:
+    """Tasks that only a group of m agents can do, all starting after h: h + work/m + min tail.
+
+    Taken over the groups 'everyone', 'the humans', 'the robots' and every threshold h
+    of the earliest start (and symmetrically of the tail): precedence and load together.
+    """
+    running = {r.task for r in problem.running}
+    best = 0.0
+    for kind in (None, "human", "robot"):
+        group = {a for a in usable if kind is None or problem.kind_of(a) == kind}
+        if not group:
+            continue
+        members = [
+            t.id
+            for t in problem.open_tasks()
+            if t.id not in running and {a for a in t.duration if a in usable} <= group
+        ]
+        if not members:
+            continue
+        work = {t: fastest(problem, t) for t in members}
+        for key, other in ((head, tail), (tail, head)):
+            ordered = sorted(members, key=lambda t: key[t], reverse=True)
+            total, least_other = 0.0, float("inf")
+            for t in ordered:  # tasks whose head (tail) is at least key[t]
+                total += work[t]
+                least_other = min(least_other, other[t])
+                best = max(best, key[t] + total / len(group) + least_other)
+    return best
 
 
 def assignment_lp_bound(problem: Problem) -> float:
     """min C s.t. each task split over capable agents, ready_a + load_a <= C (HiGHS via scipy)."""
+    return assignment_lp(problem)[0]
+
+
+def assignment_lp(problem: Problem) -> tuple[float, dict[tuple[str, str], float]]:
+    """The assignment LP's optimum and its fractional assignment x[(task, agent)]."""
     import numpy as np
     from scipy.optimize import linprog
     from scipy.sparse import coo_matrix
@@ -83,7 +125,7 @@ def assignment_lp_bound(problem: Problem) -> float:
             continue
         var += [(task.id, a, d) for a, d in task.duration.items() if a in col]
     if not var:
-        return problem.now
+        return problem.now, {}
     n = len(var) + 1  # last column: C
     task_row = {t: i for i, t in enumerate(dict.fromkeys(t for t, _, _ in var))}
     eq = coo_matrix(
@@ -105,7 +147,9 @@ def assignment_lp_bound(problem: Problem) -> float:
         bounds=[(0, 1)] * len(var) + [(0, None)],
         method="highs",
     )
-    return float(res.x[-1]) if res.status == 0 else problem.now
+    if res.status != 0:
+        return problem.now, {}
+    return float(res.x[-1]), {(t, a): float(v) for (t, a, _), v in zip(var, res.x[:-1], strict=True)}
 
 
 def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:

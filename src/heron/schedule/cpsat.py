@@ -23,8 +23,14 @@ from ortools.sat.python import cp_model
 
 from heron.errors import SolverError
 from heron.problem import Entry, Problem, Schedule
-from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, sequence_travel
-from heron.schedule.greedy import greedy_entries
+from heron.schedule.common import (
+    assignment_lp,
+    infeasibility_reason,
+    infeasible,
+    lower_bound,
+    sequence_travel,
+)
+from heron.schedule.greedy import best_greedy
 
 MS = 1000
 #: Above this many tasks per agent, travel circuits are replaced by no-overlap only.
@@ -57,7 +63,11 @@ class CpSatScheduler:
         open_tasks = problem.open_tasks()
         # Small models prove optimality fast: their LP bound is computed only if CP-SAT proves nothing.
         small = len(problem.open_tasks()) <= SMALL_TASKS
-        lb = lower_bound(problem, lp=not small)
+        lb = lower_bound(problem, lp=False)
+        preference = None
+        if not small:  # large: the LP bound, and its assignment to guide the greedy hint
+            lp_value, preference = assignment_lp(problem)
+            lb = max(lb, lp_value)
         if not open_tasks:
             return Schedule(
                 status="OPTIMAL",
@@ -66,7 +76,7 @@ class CpSatScheduler:
                 solver=self.name,
                 solve_seconds=time.perf_counter() - t0,
             )
-        greedy = greedy_entries(problem)
+        greedy = best_greedy(problem, preference)
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
         workers = 1 if small else self.workers

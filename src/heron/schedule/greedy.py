@@ -42,8 +42,18 @@ class GreedyScheduler:
         )
 
 
-def greedy_entries(problem: Problem, fifo: bool = False) -> list[Entry]:
-    """The list schedule itself (shared with CP-SAT, which uses it as a hint and fallback)."""
+def greedy_entries(
+    problem: Problem,
+    fifo: bool = False,
+    preference: dict[tuple[str, str], float] | None = None,
+    slack: float = 0.0,
+) -> list[Entry]:
+    """The list schedule itself (shared with CP-SAT, which uses it as a hint and fallback).
+
+    `preference[(task, agent)]` in [0, 1] (e.g. the LP relaxation's assignment) makes an
+    agent look `slack x duration x (1 - preference)` seconds later than it is, so work
+    the relaxation gives to slower agents is not all grabbed by the fastest ones.
+    """
     tasks = problem.open_tasks()
     order = {t.id: i for i, t in enumerate(tasks)}
     g = nx.DiGraph()
@@ -96,7 +106,8 @@ def greedy_entries(problem: Problem, fifo: bool = False) -> list[Entry]:
                 continue
             travel = problem.travel_time(agent, where[agent], task.start_location)
             start = max(free[agent] + travel, earliest)
-            key = (free[agent], start, start + dur) if fifo else (start + dur, start, free[agent])
+            penalty = slack * dur * (1.0 - preference.get((tid, agent), 0.0)) if preference else 0.0
+            key = (free[agent], start, start + dur) if fifo else (start + dur + penalty, start, free[agent])
             if best is None or key < best[:3]:
                 best = (*key, agent)
         assert best is not None  # infeasibility_reason rules out tasks nobody can do
@@ -109,3 +120,11 @@ def greedy_entries(problem: Problem, fifo: bool = False) -> list[Entry]:
             if indegree[s] == 0:
                 ready_at[s] = max(finish[p] for p in g.predecessors(s))
     return entries
+
+
+def best_greedy(problem: Problem, preference: dict[tuple[str, str], float] | None) -> list[Entry]:
+    """The shortest of the plain and the preference-guided list schedules (a few slacks)."""
+    candidates = [greedy_entries(problem)]
+    if preference:
+        candidates += [greedy_entries(problem, preference=preference, slack=k) for k in (0.25, 0.5, 1.0, 2.0)]
+    return min(candidates, key=lambda es: max((e.end for e in es), default=0.0))
