@@ -245,6 +245,74 @@ def export(
         out.print(f"{len(payload['steps'])} controller.step payloads written to {output}", markup=False)
 
 
+@app.command()
+def bench(
+    tasks: Annotated[str, typer.Option("--tasks", help="comma-separated: salad,baking,chicken,pasta")] = (
+        "salad,baking,chicken,pasta"
+    ),
+    methods: Annotated[str, typer.Option("--methods", help="comma-separated methods (see README)")] = (
+        "smart-llm,lip-llm,llamar,heron,heron-wo-pllm,heron-wo-milp,oracle"
+    ),
+    trials: Annotated[int, typer.Option("--trials", min=1)] = 20,
+    backend: Annotated[str, typer.Option("--backend", help="serial | process | ray")] = "process",
+    address: Annotated[str | None, typer.Option("--address", help="Ray cluster address")] = None,
+    out_dir: Annotated[Path, typer.Option("--out", help="folder for results, tables and plots")] = Path(
+        "out/bench"
+    ),
+    resume: Annotated[bool, typer.Option("--resume", help="continue the result store in --out")] = False,
+    seed: Annotated[int, typer.Option("--seed")] = 0,
+    llm: Annotated[str | None, typer.Option("--llm", help="decompose with this LLM (answers cached)")] = None,
+    time_limit: TimeOpt = 1.0,
+    workers: Annotated[int | None, typer.Option("--workers", help="processes (default: all cores)")] = None,
+) -> None:
+    """Run the paper's benchmark (Table 1, Table 2) and write Markdown, CSV and plots to --out."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    from heron.baselines import get_method
+    from heron.experiment import Store, grid, run_grid
+    from heron.report import plots, table1, table2, write_csv
+
+    task_list = [t.strip() for t in tasks.split(",") if t.strip()]
+    method_list = [m.strip() for m in methods.split(",") if m.strip()]
+    for m in method_list:
+        get_method(m)
+    for t in task_list:
+        api.benchmark_task(t)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    store = Store(out_dir / "results.sqlite")
+    specs = grid(task_list, method_list, trials, seed=seed, llm=llm or "", time_limit=time_limit)
+    with Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    ) as bar:
+        job = bar.add_task("trials", total=len(specs))
+        run_grid(
+            specs,
+            store,
+            backend=backend,
+            resume=resume,
+            address=address,
+            workers=workers,
+            progress=lambda done, total: bar.update(job, completed=done),
+        )
+    results = {k: v for k, v in store.results(llm or "").items() if k[0] in task_list and k[1] in method_list}
+    t1, t2 = table1(results, task_list, method_list, llm or ""), table2(results, task_list)
+    (out_dir / "table1.md").write_text(t1)
+    (out_dir / "table2.md").write_text(t2)
+    write_csv(results, out_dir / "table1.csv")
+    written = plots(results, task_list, method_list, out_dir)
+    out.print(
+        "Table 1\n\n" + t1 + "\nTable 2: re-planning solve time, seconds, mean (max)\n\n" + t2, markup=False
+    )
+    out.print(
+        f"Written to {out_dir}: table1.md, table1.csv, table2.md, " + ", ".join(p.name for p in written),
+        markup=False,
+    )
+
+
 def _maybe_gantt(schedule: Schedule, problem: Problem, path: Path | None, quiet: bool) -> None:
     if path is None or not schedule.has_solution:
         return

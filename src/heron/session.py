@@ -85,6 +85,7 @@ class Session:
     done: dict[str, Executed] = field(default_factory=dict)
     running: dict[str, Executed] = field(default_factory=dict)
     failures: list[str] = field(default_factory=list)
+    abandoned: set[str] = field(default_factory=set)
     violations: list[str] = field(default_factory=list)
     replans: list[Replan] = field(default_factory=list)
     events: list[dict] = field(default_factory=list)
@@ -115,7 +116,7 @@ class Session:
 
     def remaining_for(self, agent: str) -> list[str]:
         """The agent's scheduled tasks not yet started, in schedule order."""
-        taken = set(self.done) | {e.task for e in self.running.values()}
+        taken = set(self.done) | self.abandoned | {e.task for e in self.running.values()}
         seq = [e for e in self.schedule.entries if e.agent == agent and e.task not in taken]
         return [e.task for e in sorted(seq, key=lambda e: (e.start, e.task))]
 
@@ -151,6 +152,7 @@ class Session:
             self.world.start(self.graph.get(task), agent)
         except StepFailed as exc:
             self.failures.append(str(exc))
+            self.abandoned.add(task)
             self._log("task_failed", task=task, agent=agent, reason=str(exc))
             return False
         self.running[agent] = Executed(
@@ -165,6 +167,7 @@ class Session:
         if task in self.graph.ids():
             self.world.busy.pop(self.graph.get(task).obj, None)
         self.failures.append(reason)
+        self.abandoned.add(task)
         self._log("task_incapable", task=task, agent=agent, reason=reason)
 
     def finish(self, agent: str, t: float, paused: float = 0.0) -> Executed:

@@ -16,12 +16,15 @@ import numpy as np
 import simpy
 
 from heron.agents import Team, default_team
-from heron.data_tables import data_table
+from heron.baselines import Method, get_method
+from heron.decompose.recipes import RecipeDecomposer
+from heron.estimate import Estimator
 from heron.estimate.physics import PhysicsEstimator
+from heron.estimate.reference import CommonSenseEstimator, TruthEstimator, reference_seconds
 from heron.human import HumanModel, Mode, TaskDraw, goal_change_utterance
 from heron.scene import Scene
 from heron.session import Session, SessionConfig
-from heron.tasks import TaskGraph
+from heron.tasks import SubTask, TaskGraph
 
 #: A trial never runs longer than this many times its first plan (nor hangs).
 MAX_TIME_FACTOR = 20.0
@@ -51,14 +54,8 @@ class GroundTruth:
         ptask = self._physics.get(task)
         if ptask is None or agent not in ptask.duration:
             return None
-        verb = self.graph_verb(task)
-        reference = data_table("reference_durations.yaml")
-        return float(reference[verb]) if verb in reference else ptask.duration[agent]
-
-    def graph_verb(self, task: str) -> str:
-        from heron.tasks import SubTask
-
-        return SubTask.parse(task).verb
+        ref = reference_seconds(SubTask.parse(task).verb)
+        return ref if ref is not None else ptask.duration[agent]
 
     def travel(self, agent: str, origin: str | None, task: str) -> float:
         ptask = self._physics.get(task)
@@ -83,19 +80,32 @@ def simulate(
     seed: int = 0,
     mode: Mode = "none",
     config: SessionConfig | None = None,
-    session_factory=Session,
-    rng: np.random.Generator | None = None,
+    method: Method | None = None,
 ) -> Trial:
-    """Run one trial to the end and return it (the Session holds log, replans, results)."""
+    """Run one trial to the end and return it (the Session holds log, replans, results).
+
+    `method` (default HERON) chooses the estimator, scheduler and re-planning policy;
+    every method sees the same human draws for the same seed.
+    """
     team = team or default_team()
-    config = config or SessionConfig()
+    method = method or get_method("heron")
+    config = config or method.config
     root = np.random.SeedSequence(seed)
     humans = [a.id for a in team.agents if a.kind == "human"]
     streams = root.spawn(len(humans))
     models = {
         h: HumanModel(rng=np.random.default_rng(s), mode=mode) for h, s in zip(humans, streams, strict=True)
     }
-    session = session_factory(scene=scene, team=team, graph=graph, config=config)
+    estimator: Estimator = PhysicsEstimator()
+    if method.estimator == "commonsense":
+        estimator = CommonSenseEstimator()
+    elif method.estimator == "truth":
+        estimator = TruthEstimator(kappa={h: m.kappa for h, m in models.items()})
+    if method.knows_future and mode == "goal_change" and graph.goal is not None:
+        graph = RecipeDecomposer().decompose(
+            goal_change_utterance(graph.goal.dish), scene, current=graph.goal
+        )
+    session = Session(scene=scene, team=team, graph=graph, config=config, estimator=estimator)
     truth = GroundTruth(graph=session.graph, scene=scene, team=team)
     env = simpy.Environment()
     state = {"changed": env.event(), "waiting": 0, "graph_ids": tuple(session.graph.ids())}
@@ -188,7 +198,9 @@ def simulate(
                         session.report_progress(
                             h, env.now, hdraw.base_duration + (hdraw.pause_duration if paused else 0)
                         )
-            if draw.goal_change_after and session.graph.goal is not None:
+            if method.step_replan and not session.finished():
+                session.step_replan(env.now)
+            if draw.goal_change_after and session.graph.goal is not None and not method.knows_future:
                 session.utterance(goal_change_utterance(session.graph.goal.dish), env.now)
                 sync_truth()
             notify()

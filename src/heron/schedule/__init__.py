@@ -58,3 +58,7 @@ def _load_builtin() -> None:
     register("milp", MilpScheduler)
     register("greedy", lambda: GreedyScheduler(fifo=False))
     register("fifo", lambda: GreedyScheduler(fifo=True))
+    from heron.baselines.policies import CapabilityScheduler, LayeredLpScheduler
+
+    register("capability", CapabilityScheduler)
+    register("layered-lp", LayeredLpScheduler)

@@ -1,0 +1,140 @@
+"""Table 1 and Table 2 in the paper's layout, as Markdown and CSV, and the plots."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from statistics import mean
+
+from heron.data_tables import data_table
+from heron.metrics import fmt, summarize
+
+#: The paper's Table 4: MILP solve time, mean (max), per task and re-plan count k.
+PAPER_TABLE2 = {
+    "salad": ("4.33 (5.47)", "3.71 (4.50)", "3.56 (4.13)"),
+    "baking": ("5.59 (6.94)", "5.29 (6.46)", "5.26 (6.24)"),
+    "chicken": ("5.11 (6.33)", "4.75 (5.71)", "4.40 (5.17)"),
+    "pasta": ("4.67 (5.70)", "4.55 (5.41)", "4.05 (4.79)"),
+}
+
+
+def title(task: str) -> str:
+    return data_table("benchmarks/paper.yaml")["tasks"][task]["title"]
+
+
+def table1(results: dict[tuple[str, str], list[dict]], tasks: list[str], methods: list[str], llm: str) -> str:
+    """Markdown: per method, SR TR B TS TI for each task, and TI / oracle TI."""
+    lines = []
+    label = llm or "embedded (recipes + physics)"
+    for i in range(0, len(tasks), 2):
+        pair = tasks[i : i + 2]
+        head = (
+            "| Algorithm | LLM | "
+            + " | ".join(f"{title(t)}: SR | TR | B | TS | TI | TI/oracle" for t in pair)
+            + " |"
+        )
+        lines += [head, "|" + "---|" * (2 + 6 * len(pair))]
+        for m in methods:
+            cells = []
+            for t in pair:
+                s = summarize(results.get((t, m), []))
+                oracle = summarize(results.get((t, "oracle"), []))["TI"]
+                ratio = s["TI"] / oracle if s["TI"] is not None and oracle else None
+                cells += [fmt(s["SR"]), fmt(s["TR"]), fmt(s["B"]), fmt(s["TS"]), fmt(s["TI"]), fmt(ratio)]
+            lines.append(f"| {m} | {label} | " + " | ".join(cells) + " |")
+        lines.append("")
+    checklist = [
+        "Checklist view (all sub-tasks done) beside the final-state SR:",
+        "",
+        "| task | method | SR (final state) | SR (checklist) | trials |",
+        "|---|---|---|---|---|",
+    ]
+    for t in tasks:
+        for m in methods:
+            s = summarize(results.get((t, m), []))
+            checklist.append(f"| {t} | {m} | {fmt(s['SR'])} | {fmt(s['SR_checklist'])} | {s['n']} |")
+    return "\n".join(lines + checklist) + "\n"
+
+
+def table2(results: dict[tuple[str, str], list[dict]], tasks: list[str]) -> str:
+    """Markdown: HERON's measured re-planning solve times, mean (max), k = 0, 1, 2, beside the paper's."""
+    lines = ["| Task | k=0 | k=1 | k=2 | paper MILP k=0 | k=1 | k=2 |", "|---|---|---|---|---|---|---|"]
+    for t in tasks:
+        by_k: dict[int, list[float]] = {0: [], 1: [], 2: []}
+        for r in results.get((t, "heron"), []):
+            for k, seconds in r.get("solve_times", []):
+                if k in by_k:
+                    by_k[k].append(seconds)
+        cells = [f"{mean(v):.3f} ({max(v):.3f})" if v else "-" for v in by_k.values()]
+        lines.append(
+            f"| {title(t)} | "
+            + " | ".join(cells)
+            + " | "
+            + " | ".join(PAPER_TABLE2.get(t, ("-",) * 3))
+            + " |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(results: dict[tuple[str, str], list[dict]], path: Path) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["task", "method", "n", "SR", "SR_checklist", "TR", "B", "TS", "TI"])
+        for (task, method), rs in sorted(results.items()):
+            s = summarize(rs)
+            w.writerow([task, method, s["n"], s["SR"], s["SR_checklist"], s["TR"], s["B"], s["TS"], s["TI"]])
+
+
+def plots(
+    results: dict[tuple[str, str], list[dict]], tasks: list[str], methods: list[str], out: Path
+) -> list[Path]:
+    """Bar charts of SR and TI per method and task; the Gantt of one HERON trial per task."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from heron.problem import Entry, Schedule
+    from heron.viz import gantt
+
+    written = []
+    fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
+    width = 0.8 / max(1, len(methods))
+    x = np.arange(len(tasks))
+    for i, m in enumerate(methods):
+        sr = [summarize(results.get((t, m), []))["SR"] or 0.0 for t in tasks]
+        ti = [summarize(results.get((t, m), []))["TI"] or 0.0 for t in tasks]
+        axes[0].bar(x + i * width, sr, width, label=m)
+        axes[1].bar(x + i * width, ti, width, label=m)
+    for ax, name in zip(axes, ("SR", "TI (s, successful trials)"), strict=True):
+        ax.set_xticks(x + 0.4 - width / 2, tasks)
+        ax.set_title(name)
+    axes[1].set_yscale("log")
+    axes[0].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    path = out / "sr_ti.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    written.append(path)
+    for t in tasks:
+        trial = next((r for r in results.get((t, "heron"), []) if r["success"]), None)
+        if trial is None:
+            continue
+        entries = tuple(
+            Entry(task=e["task"], agent=e["agent"], start=e["start"], end=e["end"]) for e in trial["executed"]
+        )
+        sched = Schedule(
+            status="FEASIBLE", makespan=trial["final_makespan"], solver="executed", entries=entries
+        )
+        marks = [(r["time"], r["trigger"]) for r in trial["replans"]]
+        written.append(
+            gantt(
+                sched,
+                out / f"gantt_{t}.png",
+                kinds=trial["kinds"],
+                marks=marks,
+                title=f"HERON, {title(t)}: executed, makespan {trial['final_makespan']:.1f} s",
+            )
+        )
+    return written
