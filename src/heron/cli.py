@@ -270,7 +270,7 @@ def bench(
 
     from heron.baselines import get_method
     from heron.experiment import Store, grid, run_grid
-    from heron.report import plots, table1, table2, write_csv
+    from heron.report import paired, plots, table1, table2, write_csv
 
     task_list = [t.strip() for t in tasks.split(",") if t.strip()]
     method_list = [m.strip() for m in methods.split(",") if m.strip()]
@@ -300,6 +300,10 @@ def bench(
         )
     results = {k: v for k, v in store.results(llm or "").items() if k[0] in task_list and k[1] in method_list}
     t1, t2 = table1(results, task_list, method_list, llm or ""), table2(results, task_list)
+    if "heron" in method_list:
+        t1 += "\nHERON against each method, on the trials where both succeed:\n\n" + paired(
+            results, task_list, method_list
+        )
     (out_dir / "table1.md").write_text(t1)
     (out_dir / "table2.md").write_text(t2)
     write_csv(results, out_dir / "table1.csv")
@@ -388,3 +392,7 @@ def main() -> None:
 
 
 __all__ = ["app", "main", "schedule_lines", "solver_names"]
+
+
+if __name__ == "__main__":
+    main()

@@ -56,6 +56,28 @@ def table1(results: dict[tuple[str, str], list[dict]], tasks: list[str], methods
     return "\n".join(lines + checklist) + "\n"
 
 
+def paired(results: dict[tuple[str, str], list[dict]], tasks: list[str], methods: list[str]) -> str:
+    """HERON against each method on the trials (same seed) where both succeed: mean TI of each."""
+    lines = [
+        "| task | method | trials both succeed | HERON TI | method TI | HERON - method |",
+        "|---|---|---|---|---|---|",
+    ]
+    for t in tasks:
+        ours = results.get((t, "heron"), [])
+        for m in methods:
+            if m == "heron":
+                continue
+            theirs = results.get((t, m), [])
+            both = [(a, b) for a, b in zip(ours, theirs, strict=False) if a["success"] and b["success"]]
+            if not both:
+                lines.append(f"| {t} | {m} | 0 | - | - | - |")
+                continue
+            h = mean(a["final_makespan"] for a, _ in both)
+            o = mean(b["final_makespan"] for _, b in both)
+            lines.append(f"| {t} | {m} | {len(both)} | {h:.2f} | {o:.2f} | {h - o:+.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def table2(results: dict[tuple[str, str], list[dict]], tasks: list[str]) -> str:
     """Markdown: HERON's measured re-planning solve times, mean (max), k = 0, 1, 2, beside the paper's."""
     lines = ["| Task | k=0 | k=1 | k=2 | paper MILP k=0 | k=1 | k=2 |", "|---|---|---|---|---|---|---|"]

@@ -52,7 +52,8 @@ class CpSatScheduler:
     switch_weight: int = 1
     secondary_share: float = 0.3
     #: Bound the search by CP-SAT's deterministic time instead of the clock, so the same
-    #: problem always gives the same schedule (the wall clock then caps it at 5x).
+    #: problem always gives the same schedule, however loaded the machine (the wall clock
+    #: then only guards against a hang, at 10x + 5 s).
     deterministic: bool = False
 
     def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
@@ -322,7 +323,7 @@ class _Model:
         solver.parameters.cp_model_presolve = presolve
         if self.deterministic:
             solver.parameters.max_deterministic_time = max(0.01, time_limit)
-            time_limit *= 5.0
+            time_limit = 10.0 * time_limit + 5.0  # the clock only guards against a hang
         solver.parameters.max_time_in_seconds = max(0.01, time_limit)
         solver.parameters.num_workers = workers
         solver.parameters.random_seed = seed
