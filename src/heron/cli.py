@@ -317,6 +317,29 @@ def bench(
     )
 
 
+@app.command()
+def serve(
+    host: Annotated[str, typer.Option("--host", help="address to bind (loopback by default)")] = "127.0.0.1",
+    port: Annotated[int, typer.Option("--port")] = 8000,
+    db: Annotated[Path, typer.Option("--db", help="SQLite event store")] = Path("heron.db"),
+    speed: Annotated[float, typer.Option("--speed", help="session seconds per real second", min=0.01)] = 1.0,
+) -> None:
+    """Serve the web console: a real person works with a simulated robot, HERON re-plans live."""
+    import os
+
+    try:
+        import uvicorn
+
+        from heron.server.app import create_app
+    except ImportError:
+        raise HeronError("the console needs the 'web' extra: pip install 'heron-hrc[web]'") from None
+    token = os.environ.get("HERON_TOKEN") or None
+    if host not in ("127.0.0.1", "localhost", "::1") and not token:
+        raise HeronError(f"binding to {host} exposes the console: set HERON_TOKEN to a secret first")
+    print(f"HERON console on http://{host}:{port}/ (events in {db})", file=sys.stderr)
+    uvicorn.run(create_app(str(db), speed=speed, token=token), host=host, port=port, log_level="warning")
+
+
 def _maybe_gantt(schedule: Schedule, problem: Problem, path: Path | None, quiet: bool) -> None:
     if path is None or not schedule.has_solution:
         return

@@ -225,9 +225,16 @@ class Session:
             self._replan("pause")
 
     def resume(self, human: str, t: float) -> None:
+        """The human is back; an early return gives the unused pause back and may re-plan."""
         self.now = max(self.now, t)
-        self.paused_until.pop(human, None)
+        until = self.paused_until.pop(human, None)
         self._log("resume", agent=human)
+        ex = self.running.get(human)
+        if until is not None and until > t and ex is not None:
+            ex.planned -= until - t
+            ex.paused -= until - t
+        if "resume" in self.config.replan_on and until is not None and until > t:
+            self._replan("resume")
 
     def utterance(self, text: str, t: float) -> None:
         """xi3: a new instruction; re-decompose against the current state and re-plan."""

@@ -1,0 +1,175 @@
+"""The console's HTTP API (FastAPI): sessions, events, state, and a server-sent event stream.
+
+Every accepted event is in SQLite before the answer goes out; on start the server
+rebuilds every session by replaying its events. Off loopback, every request must
+carry the token (`Authorization: Bearer TOKEN`, or `?token=` for the page).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import secrets
+import time
+import uuid
+from contextlib import asynccontextmanager
+from importlib import resources
+from typing import Literal
+
+from fastapi import FastAPI, HTTPException, Request
+from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
+from pydantic import BaseModel, ConfigDict, Field
+
+from heron.errors import HeronError
+from heron.server.live import LiveSession, Rejected
+from heron.server.store import EventStore
+
+
+class NewSession(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    goal: str = Field(min_length=1, max_length=300, examples=["make a salad"])
+    scene: str = Field("FloorPlan1", max_length=200)
+
+
+class HumanEvent(BaseModel):
+    """What the person did: started/done a task, pause (minutes), resume, or a new instruction."""
+
+    model_config = ConfigDict(extra="forbid")
+    type: Literal["started", "done", "pause", "resume", "utterance"]
+    task: str | None = None
+    minutes: float | None = Field(None, gt=0, le=240)
+    text: str | None = None
+
+
+_TYPES = {
+    "started": "task_started",
+    "done": "task_done",
+    "pause": "pause",
+    "resume": "resume",
+    "utterance": "utterance",
+}
+
+
+def create_app(db: str = "heron.db", speed: float = 1.0, token: str | None = None) -> FastAPI:
+    store = EventStore(db)
+    sessions: dict[str, LiveSession] = {}
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        for sid, spec, created in store.sessions():  # rebuild after a restart
+            live = LiveSession(sid, spec, created, store, speed=spec.get("speed", speed))
+            sessions[sid] = live
+            live.resume_robot()
+        yield
+
+    app = FastAPI(
+        title="HERON console",
+        version="0.1.0",
+        lifespan=lifespan,
+        description="Plan, run and re-plan a human-robot kitchen session live.",
+    )
+
+    @app.middleware("http")
+    async def check_token(request: Request, call_next):
+        if token is not None:
+            given = request.headers.get("authorization", "").removeprefix("Bearer ").strip()
+            given = given or request.query_params.get("token", "")
+            if not secrets.compare_digest(given, token):
+                return JSONResponse(
+                    {"detail": "wrong or missing token: send Authorization: Bearer <HERON_TOKEN>"},
+                    status_code=401,
+                )
+        return await call_next(request)
+
+    def get(sid: str) -> LiveSession:
+        if sid not in sessions:
+            raise HTTPException(404, f"unknown session {sid!r}; create one with POST /api/sessions")
+        return sessions[sid]
+
+    @app.get("/", response_class=HTMLResponse, include_in_schema=False)
+    async def page() -> str:
+        return (resources.files("heron.server") / "static" / "index.html").read_text(encoding="utf-8")
+
+    @app.get("/static/{name}", include_in_schema=False)
+    async def static(name: str) -> Response:
+        folder = resources.files("heron.server") / "static"
+        if name not in {p.name for p in folder.iterdir()}:
+            raise HTTPException(404, f"no static file {name!r}")
+        kind = (
+            "text/javascript"
+            if name.endswith(".js")
+            else "text/css"
+            if name.endswith(".css")
+            else "text/plain"
+        )
+        return Response((folder / name).read_text(encoding="utf-8"), media_type=kind)
+
+    @app.post("/api/sessions", status_code=201)
+    async def create(body: NewSession) -> dict:
+        sid = uuid.uuid4().hex[:12]
+        spec = {"goal": body.goal, "scene": body.scene, "speed": speed}
+        try:
+            live = await asyncio.to_thread(LiveSession, sid, spec, time.time(), store, speed)
+        except HeronError as exc:
+            raise HTTPException(422, str(exc)) from None
+        store.create(sid, spec, live.created)
+        sessions[sid] = live
+        live.start_robot()
+        return live.state()
+
+    @app.get("/api/sessions")
+    async def listing() -> list[dict]:
+        return [
+            {"id": s.id, "goal": s.spec["goal"], "finished": s.session.finished()} for s in sessions.values()
+        ]
+
+    @app.get("/api/sessions/{sid}")
+    async def state(sid: str) -> dict:
+        return get(sid).state()
+
+    @app.get("/api/sessions/{sid}/schedule")
+    async def schedule(sid: str) -> dict:
+        return get(sid).session.schedule.to_dict()
+
+    @app.post("/api/sessions/{sid}/events")
+    async def event(sid: str, body: HumanEvent) -> dict:
+        live = get(sid)
+        data: dict = {"type": _TYPES[body.type]}
+        if body.type == "started":
+            if not body.task:
+                raise HTTPException(422, "'started' needs the task the person started")
+            data["task"] = body.task
+        elif body.type == "done" and body.task:
+            data["task"] = body.task
+        elif body.type == "pause":
+            data["duration"] = 60.0 * (body.minutes or 1.0)
+        elif body.type == "utterance":
+            data["text"] = body.text or ""
+        try:
+            return await live.apply(data)
+        except Rejected as exc:
+            raise HTTPException(exc.status, str(exc)) from None
+
+    @app.get("/api/sessions/{sid}/stream")
+    async def stream(sid: str, request: Request) -> StreamingResponse:
+        live = get(sid)
+
+        async def events():
+            version = -1
+            while not await request.is_disconnected():
+                await live.changed(version, timeout=10.0)
+                if live.version != version:
+                    version = live.version
+                    yield f"event: state\nid: {version}\ndata: {json.dumps(live.state())}\n\n"
+                else:
+                    yield ": keep-alive\n\n"
+                if live.session.finished() and version == live.version:
+                    await asyncio.sleep(0.5)
+
+        return StreamingResponse(
+            events(),
+            media_type="text/event-stream",
+            headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
+        )
+
+    return app
