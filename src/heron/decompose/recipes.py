@@ -113,6 +113,11 @@ def parse_goal(utterance: str, current: GoalSpec | None = None) -> GoalRequest:
         elif kind and mode == "exclude" and kind not in exclude:
             exclude.append(kind)
         i += 1
+    if best == (len(text), 0) and not include and not exclude:
+        raise DecompositionError(
+            f"did not understand {utterance!r}: it names no dish HERON knows and no change to the "
+            f"{dish} (try e.g. 'without apple' or 'also add an egg')"
+        )
     return GoalRequest(
         dish=dish, include=tuple(include), exclude=tuple(exclude), only=only, utterance=utterance.strip()
     )

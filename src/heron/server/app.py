@@ -112,6 +112,7 @@ def create_app(db: str = "heron.db", speed: float = 1.0, token: str | None = Non
             live = await asyncio.to_thread(LiveSession, sid, spec, time.time(), store, speed)
         except HeronError as exc:
             raise HTTPException(422, str(exc)) from None
+        live.created = time.time()  # the session clock starts once the first plan is ready
         store.create(sid, spec, live.created)
         sessions[sid] = live
         live.start_robot()

@@ -52,7 +52,7 @@
   function draw() {
     const svg = $("gantt"), s = state;
     if (!s) return;
-    const entries = s.schedule.entries || [];
+    const entries = s.finished ? [] : (s.schedule.entries || []);  // once finished, show what happened
     const done = s.done || [];
     const agents = [...new Set([...entries.map((e) => e.agent), ...done.map((e) => e.agent)])].sort();
     const end = Math.max(10, now(), ...entries.map((e) => e.end), ...done.map((e) => e.end || 0));

@@ -1,0 +1,148 @@
+"""Console load benchmark: 50 concurrent sessions on loopback, event-to-new-schedule latency.
+
+Run: `.venv/bin/python benchmarks/bench_console.py [--sessions 50] [--speed 50]`. It
+starts `heron serve` on a free loopback port, drives every session as a person would
+(start, done, one pause, one goal change), and prints one table: how many sessions
+finished, and the latency from posting an event to receiving the re-planned schedule
+(p50, p90, p99, max), against a baseline of GET /api/sessions/{id} (no re-plan)
+measured in the same run. Requests are bounded in number and time; it stops by itself.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+from rich.console import Console
+from rich.table import Table
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+async def person(
+    client: httpx.AsyncClient, goal: str, replan_lat: list[float], read_lat: list[float], deadline: float
+) -> bool:
+    sid = (await client.post("/api/sessions", json={"goal": goal})).json()["id"]
+    paused = said = False
+    while time.time() < deadline:
+        t0 = time.perf_counter()
+        st = (await client.get(f"/api/sessions/{sid}")).json()
+        read_lat.append(time.perf_counter() - t0)
+        if st["finished"]:
+            return bool(st["results"]["success"])
+        h = st["human"]
+        event = None
+        if h["current"]:
+            if not paused:
+                event, paused = {"type": "pause", "minutes": 0.1}, True
+            elif st["human"]["paused_until"]:
+                event = {"type": "resume"}
+            elif not said:
+                event, said = {"type": "utterance", "text": "make salad with tomato not apple"}, True
+            else:
+                event = {"type": "done"}
+        elif h["next"]:
+            event = {"type": "started", "task": h["next"]}
+        if event is None:
+            await asyncio.sleep(0.1)
+            continue
+        before = len(st["replans"])
+        t0 = time.perf_counter()
+        r = await client.post(f"/api/sessions/{sid}/events", json=event)
+        elapsed = time.perf_counter() - t0
+        if r.status_code == 200 and len(r.json()["replans"]) > before:
+            replan_lat.append(elapsed)  # the answer already carries the new schedule
+        elif r.status_code != 200:
+            await asyncio.sleep(0.1)
+    return False
+
+
+async def run(url: str, sessions: int, timeout: float) -> tuple[int, list[float], list[float]]:
+    replan_lat: list[float] = []
+    read_lat: list[float] = []
+    limits = httpx.Limits(max_connections=sessions + 4)
+    async with httpx.AsyncClient(base_url=url, timeout=120, limits=limits) as client:
+        deadline = time.time() + timeout
+        ok = await asyncio.gather(
+            *(person(client, "make a salad", replan_lat, read_lat, deadline) for _ in range(sessions))
+        )
+    return sum(ok), replan_lat, read_lat
+
+
+def pct(values: list[float], q: float) -> float:
+    return (
+        statistics.quantiles(values, n=100)[int(q) - 1] if len(values) > 1 else (values[0] if values else 0.0)
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sessions", type=int, default=50)
+    ap.add_argument("--speed", type=float, default=50.0)
+    ap.add_argument("--timeout", type=float, default=600.0, help="seconds before the load stops")
+    args = ap.parse_args()
+    port = free_port()
+    db = Path(tempfile.mkdtemp()) / "load.db"
+    server = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "heron.cli",
+            "serve",
+            "--port",
+            str(port),
+            "--db",
+            str(db),
+            "--speed",
+            str(args.speed),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for _ in range(300):
+            try:
+                httpx.get(url + "/openapi.json", timeout=1)
+                break
+            except httpx.HTTPError:
+                time.sleep(0.2)
+        t0 = time.time()
+        finished, replan, read = asyncio.run(run(url, args.sessions, args.timeout))
+        wall = time.time() - t0
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    table = Table(
+        title=f"{args.sessions} concurrent console sessions on loopback ({wall:.0f} s, speed {args.speed:g}x)"
+    )
+    for col in ("request", "count", "p50 ms", "p90 ms", "p99 ms", "max ms", "p99 / read p99"):
+        table.add_column(col)
+    base = pct(read, 99) or 1e-9
+    for name, values in (("event -> new schedule", replan), ("read state (baseline)", read)):
+        table.add_row(
+            name,
+            str(len(values)),
+            *(f"{1000 * pct(values, q):.0f}" for q in (50, 90, 99)),
+            f"{1000 * max(values, default=0):.0f}",
+            f"{pct(values, 99) / base:.1f}",
+        )
+    console = Console(width=140)
+    console.print(table)
+    console.print(f"sessions finished with the goal met: {finished}/{args.sessions}")
+
+
+if __name__ == "__main__":
+    main()

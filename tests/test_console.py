@@ -1,0 +1,272 @@
+"""The web console over real HTTP on loopback: API rules, durability across a crash, the page."""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+pytest.importorskip("fastapi")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    def __init__(self, db: Path, speed: float = 50.0, token: str | None = None) -> None:
+        self.db, self.speed, self.token = db, speed, token
+        self.port = _free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.proc: subprocess.Popen | None = None
+
+    def start(self) -> "Server":
+        env = {**os.environ, **({"HERON_TOKEN": self.token} if self.token else {})}
+        self.proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "heron.cli",
+                "serve",
+                "--port",
+                str(self.port),
+                "--db",
+                str(self.db),
+                "--speed",
+                str(self.speed),
+            ],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            try:
+                httpx.get(
+                    self.url + "/openapi.json",
+                    timeout=1,
+                    headers={"Authorization": f"Bearer {self.token}"} if self.token else {},
+                )
+                return self
+            except httpx.HTTPError:
+                time.sleep(0.2)
+        raise RuntimeError("server did not start")
+
+    def kill(self) -> None:
+        assert self.proc is not None
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(timeout=30)
+
+    def stop(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            self.proc.wait(timeout=30)
+
+
+@pytest.fixture
+def server(tmp_path):
+    s = Server(tmp_path / "console.db").start()
+    yield s
+    s.stop()
+
+
+def drive(
+    client: httpx.Client,
+    sid: str,
+    pause: bool = True,
+    utterance: str | None = None,
+    until_done: int | None = None,
+) -> dict:
+    """Act as the person: start and finish the next task, pause once, change the goal once."""
+    paused = said = False
+    finished_tasks = 0
+    for _ in range(600):
+        st = client.get(f"/api/sessions/{sid}").json()
+        if st["finished"] or (until_done is not None and finished_tasks >= until_done):
+            return st
+        h = st["human"]
+        if h["current"]:
+            if pause and not paused:
+                assert (
+                    client.post(
+                        f"/api/sessions/{sid}/events", json={"type": "pause", "minutes": 0.1}
+                    ).status_code
+                    == 200
+                )
+                assert client.post(f"/api/sessions/{sid}/events", json={"type": "resume"}).status_code == 200
+                paused = True
+            r = client.post(f"/api/sessions/{sid}/events", json={"type": "done"})
+            assert r.status_code == 200, r.text
+            finished_tasks += 1
+            if utterance and not said:
+                assert (
+                    client.post(
+                        f"/api/sessions/{sid}/events", json={"type": "utterance", "text": utterance}
+                    ).status_code
+                    == 200
+                )
+                said = True
+        elif (
+            h["next"]
+            and client.post(
+                f"/api/sessions/{sid}/events", json={"type": "started", "task": h["next"]}
+            ).status_code
+            == 200
+        ):
+            continue
+        else:
+            time.sleep(0.1)
+    raise AssertionError("the session did not finish")
+
+
+def test_full_session_with_pause_and_goal_change(server):
+    with httpx.Client(base_url=server.url, timeout=30) as c:
+        sid = c.post("/api/sessions", json={"goal": "make a salad"}).json()["id"]
+        st = drive(c, sid, utterance="make salad with tomato not apple")
+    assert st["finished"] and st["results"]["success"] and st["results"]["goal_met"]
+    assert {"pause", "goal_change"} <= {r["trigger"] for r in st["replans"]}
+    assert not any(t.startswith("put_Apple") for t in st["tasks"])
+
+
+def test_bad_requests_are_4xx_with_a_reason_and_change_nothing(server):
+    with httpx.Client(base_url=server.url, timeout=30) as c:
+        assert c.get("/api/sessions/nope").status_code == 404
+        assert "unknown session" in c.get("/api/sessions/nope").json()["detail"]
+        r = c.post("/api/sessions", json={"goal": "make sushi"})
+        assert r.status_code == 422 and "unknown dish" in r.json()["detail"]
+        sid = c.post("/api/sessions", json={"goal": "make a salad"}).json()["id"]
+        before = c.get(f"/api/sessions/{sid}").json()
+        bad = [
+            (
+                c.post(
+                    f"/api/sessions/{sid}/events",
+                    content=b"{not json",
+                    headers={"content-type": "application/json"},
+                ),
+                422,
+            ),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "dance"}), 422),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "done", "colour": 1}), 422),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "utterance", "text": "x" * 5000}), 413),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "done"}), 409),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "started", "task": "slice_Tomato"}), 409),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "started", "task": "crack_Egg"}), 409),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "resume"}), 409),
+            (c.post(f"/api/sessions/{sid}/events", json={"type": "utterance", "text": "make sushi"}), 422),
+        ]
+        for response, status in bad:
+            assert response.status_code == status, response.text
+            assert response.json()["detail"]
+        after = c.get(f"/api/sessions/{sid}").json()
+        assert after["version"] == before["version"] or all(e["agent"] != "human" for e in after["done"])
+        assert after["human"]["current"] is None and after["replans"] == before["replans"]
+
+
+def test_token_is_checked_on_every_request(tmp_path):
+    s = Server(tmp_path / "t.db", token="s3cret").start()
+    try:
+        assert httpx.get(s.url + "/api/sessions").status_code == 401
+        assert (
+            httpx.get(s.url + "/api/sessions", headers={"Authorization": "Bearer wrong"}).status_code == 401
+        )
+        assert (
+            httpx.get(s.url + "/api/sessions", headers={"Authorization": "Bearer s3cret"}).status_code == 200
+        )
+    finally:
+        s.stop()
+    env = {**os.environ}
+    env.pop("HERON_TOKEN", None)
+    r = subprocess.run(
+        [sys.executable, "-m", "heron.cli", "serve", "--host", "0.0.0.0"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "HERON_TOKEN" in r.stderr
+
+
+def test_killed_server_resumes_every_acknowledged_event(tmp_path):
+    s = Server(tmp_path / "crash.db", speed=20).start()
+    with httpx.Client(base_url=s.url, timeout=30) as c:
+        sid = c.post("/api/sessions", json={"goal": "make a salad"}).json()["id"]
+        st = drive(c, sid, pause=False, until_done=2)
+        done_before = {(e["task"], e["agent"], e["start"], e["end"]) for e in st["done"]}
+        human_done = {e["task"] for e in st["done"] if e["agent"] == "human"}
+    s.kill()
+    s2 = Server(tmp_path / "crash.db", speed=20)
+    s2.port, s2.url = s.port, s.url
+    s2.start()
+    try:
+        with httpx.Client(base_url=s2.url, timeout=30) as c:
+            st = c.get(f"/api/sessions/{sid}").json()
+            done_after = {(e["task"], e["agent"], e["start"], e["end"]) for e in st["done"]}
+            assert done_before <= done_after
+            assert human_done <= {e["task"] for e in st["done"] if e["agent"] == "human"}
+            final = drive(c, sid, pause=False)
+        assert final["finished"] and final["results"]["success"]
+    finally:
+        s2.stop()
+
+
+CHROMIUM = "/usr/bin/chromium"
+
+
+@pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs Debian's chromium (.ci/run installs it)")
+def test_browser_walkthrough(server, tmp_path):
+    from playwright.sync_api import expect, sync_playwright
+
+    with sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=CHROMIUM,
+            headless=True,
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+            ],
+        )
+        page = browser.new_page(viewport={"width": 1200, "height": 800})
+        page.goto(server.url + "/")
+        page.fill("#goal", "make a salad")
+        page.click("#create")
+        expect(page.locator("#live")).to_be_visible(timeout=30000)
+        expect(page.locator("#gantt rect.planned").first).to_be_visible(timeout=30000)
+        paused = said = False
+        for _ in range(400):
+            if page.locator("#results").is_visible():
+                break
+            current = page.locator("#human-current").inner_text()
+            if current not in ("–", "paused", ""):
+                if not paused:
+                    page.fill("#pause-minutes", "0.1")
+                    page.click("#btn-pause")
+                    page.wait_for_timeout(300)
+                    page.click("#btn-resume")
+                    paused = True
+                page.click("#btn-done")
+                if not said:
+                    page.fill("#utterance", "make salad with tomato not apple")
+                    page.click("#btn-say")
+                    said = True
+            elif page.locator("#human-next").inner_text() not in ("–", ""):
+                page.click("#btn-started")
+            page.wait_for_timeout(150)
+        expect(page.locator("#results")).to_be_visible(timeout=60000)
+        assert page.locator("#results").get_attribute("data-success") == "true"
+        replans = page.locator("#replans").inner_text()
+        assert "pause" in replans and "goal_change" in replans
+        page.screenshot(path=str(tmp_path / "console.png"))
+        if os.environ.get("HERON_SCREENSHOT"):
+            page.screenshot(path=os.environ["HERON_SCREENSHOT"])
+        browser.close()
