@@ -21,7 +21,7 @@ from heron.server.store import EventStore
 from heron.session import Session, SessionConfig, feed
 
 MAX_UTTERANCE = 300
-LIVE_CONFIG = SessionConfig(time_limit=0.5, replan_on=("performance", "pause", "resume", "goal_change"))
+LIVE_CONFIG = SessionConfig(time_limit=0.2, replan_on=("performance", "pause", "resume", "goal_change"))
 
 
 class RobotExecutor(Protocol):
