@@ -18,7 +18,7 @@ from heron.agents import AgentKind
 from heron.errors import ProblemError, ScheduleError, closest_names
 from heron.io import format_validation_error, read_data_file
 from heron.model import Frozen
-from heron.tasks import find_cycle
+from heron.tasks import find_cycle, first_duplicate
 
 #: Tolerance of the validator, seconds: schedulers work in integer milliseconds.
 TIME_TOLERANCE = 2e-3
@@ -103,11 +103,9 @@ class Problem(Frozen):
         if len(set(agent_ids)) != len(agent_ids):
             raise ValueError("agent ids must be unique")
         task_ids = [t.id for t in self.tasks]
-        seen: set[str] = set()
-        for tid in task_ids:
-            if tid in seen:
-                raise ValueError(f"task id {tid!r} appears twice")
-            seen.add(tid)
+        seen = set(task_ids)
+        if (dup := first_duplicate(task_ids)) is not None:
+            raise ValueError(f"task id {dup!r} appears twice")
         for task in self.tasks:
             for agent in task.duration:
                 if agent not in agent_ids:

@@ -174,11 +174,10 @@ class TaskGraph(Frozen):
     @model_validator(mode="after")
     def _valid(self) -> TaskGraph:
         ids = [t.id for t in self.tasks]
-        seen: set[str] = set()
-        for i in ids:
-            if i in seen:
-                raise GraphError(f"sub-task {i!r} appears twice; add a suffix (_1, _2) to repeated actions")
-            seen.add(i)
+        seen = set(ids)
+        dup = first_duplicate(ids)
+        if dup is not None:
+            raise GraphError(f"sub-task {dup!r} appears twice; add a suffix (_1, _2) to repeated actions")
         for a, b in self.deps:
             for end in (a, b):
                 if end not in seen:
@@ -270,6 +269,16 @@ class TaskGraph(Frozen):
     def critical_path(self, durations: dict[str, float]) -> tuple[float, list[str]]:
         """Longest chain of dependent tasks under `durations` (seconds), and its tasks."""
         return critical_path(self.ids(), self.deps, durations)
+
+
+def first_duplicate(ids: list[str]) -> str | None:
+    """The first id that occurs twice, or None."""
+    seen: set[str] = set()
+    for i in ids:
+        if i in seen:
+            return i
+        seen.add(i)
+    return None
 
 
 def find_cycle(nodes: list[str], edges: tuple[tuple[str, str], ...] | list) -> list[str]:

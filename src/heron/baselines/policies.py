@@ -10,7 +10,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from heron.problem import Entry, Problem, Schedule
-from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, retime
+from heron.schedule.common import feasible, infeasibility_reason, infeasible, retime
 
 
 def _layers(problem: Problem) -> list[list[str]]:
@@ -27,16 +27,7 @@ def _timed(problem: Problem, assignment: dict[str, str], order: list[str], name:
     assignment.update(running)
     pos = {t: i for i, t in enumerate(order)}
     draft = [Entry(task=t, agent=assignment[t], start=float(pos[t]), end=float(pos[t])) for t in order]
-    entries = retime(problem, draft)
-    makespan = max([problem.now, *(e.end for e in entries)])
-    return Schedule(
-        status="FEASIBLE",
-        makespan=round(makespan, 3),
-        lower_bound=round(lower_bound(problem), 3),
-        solve_seconds=time.perf_counter() - t0,
-        solver=name,
-        entries=tuple(entries),
-    )
+    return feasible(problem, retime(problem, draft), name, t0)
 
 
 @dataclass

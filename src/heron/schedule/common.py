@@ -20,6 +20,24 @@ def infeasibility_reason(problem: Problem) -> str | None:
     return None
 
 
+def feasible(
+    problem: Problem, entries: list[Entry], solver: str, t0: float, reason: str | None = None
+) -> Schedule:
+    """A FEASIBLE schedule from a heuristic's entries, with the lower bound and the time since `t0`."""
+    import time
+
+    makespan = max([problem.now, *(e.end for e in entries)])
+    return Schedule(
+        status="FEASIBLE",
+        makespan=round(makespan, 3),
+        lower_bound=round(min(lower_bound(problem), makespan), 3),
+        solve_seconds=time.perf_counter() - t0,
+        solver=solver,
+        entries=tuple(entries),
+        reason=reason,
+    )
+
+
 def infeasible(problem: Problem, solver: str, reason: str, seconds: float = 0.0) -> Schedule:
     return Schedule(status="INFEASIBLE", solver=solver, reason=reason, solve_seconds=seconds)
 

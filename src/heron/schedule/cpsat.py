@@ -25,6 +25,7 @@ from heron.errors import SolverError
 from heron.problem import Entry, Problem, Schedule
 from heron.schedule.common import (
     assignment_lp,
+    feasible,
     infeasibility_reason,
     infeasible,
     lower_bound,
@@ -131,16 +132,7 @@ class CpSatScheduler:
         return time_limit if self.deterministic else time_limit - (time.perf_counter() - t0)
 
     def _fallback(self, problem: Problem, greedy: list[Entry], lb: float, t0: float, why: str) -> Schedule:
-        makespan = max([problem.now, *(e.end for e in greedy)])
-        return Schedule(
-            status="FEASIBLE",
-            makespan=round(makespan, 3),
-            lower_bound=round(lb, 3),
-            solve_seconds=time.perf_counter() - t0,
-            solver=self.name,
-            entries=tuple(greedy),
-            reason=f"{why}; returning the greedy schedule",
-        )
+        return feasible(problem, greedy, self.name, t0, reason=f"{why}; returning the greedy schedule")
 
 
 class _Model:

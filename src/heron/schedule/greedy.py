@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import networkx as nx
 
 from heron.problem import Entry, Problem, Schedule
-from heron.schedule.common import infeasibility_reason, infeasible, lower_bound
+from heron.schedule.common import feasible, infeasibility_reason, infeasible
 
 
 @dataclass
@@ -30,16 +30,7 @@ class GreedyScheduler:
         reason = infeasibility_reason(problem)
         if reason:
             return infeasible(problem, self.name, reason)
-        entries = greedy_entries(problem, fifo=self.fifo)
-        makespan = max([problem.now, *(e.end for e in entries)])
-        return Schedule(
-            status="FEASIBLE",
-            makespan=round(makespan, 3),
-            lower_bound=round(lower_bound(problem), 3),
-            solve_seconds=time.perf_counter() - t0,
-            solver=self.name,
-            entries=tuple(entries),
-        )
+        return feasible(problem, greedy_entries(problem, fifo=self.fifo), self.name, t0)
 
 
 def greedy_entries(
