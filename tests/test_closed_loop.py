@@ -216,3 +216,29 @@ def test_export_ai2thor_payloads(run_cli):
 
     scene = load_scene("FloorPlan1")
     assert all(scene.get(i).id == i for i in ids)
+
+
+def test_two_humans_two_robots_each_human_with_their_own_draw(tmp_path):
+    import yaml
+
+    from heron.agents import load_team
+
+    team_file = tmp_path / "team.yaml"
+    team_file.write_text(
+        yaml.safe_dump(
+            {
+                "agents": [
+                    {"id": "ann", "kind": "human"},
+                    {"id": "bob", "kind": "human", "hand_times": {"cut": 20}},
+                    {"id": "r1", "kind": "robot", "arm": {}},
+                    {"id": "r2", "kind": "robot", "arm": {"max_reach": 1.0}},
+                ]
+            }
+        )
+    )
+    team = load_team(team_file)
+    graph, scene = graph_for("salad")
+    trial = run_trial(graph, scene, team=team, seed=4, mode="pause", config=SessionConfig(time_limit=0.5))
+    assert trial.results()["success"]
+    assert set(trial.kappa) == {"ann", "bob"} and trial.kappa["ann"] != trial.kappa["bob"]
+    assert len({e.agent for e in trial.session.done.values()}) >= 3  # the work is shared out

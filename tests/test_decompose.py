@@ -133,3 +133,14 @@ def test_recipes_are_all_loadable_and_cover_the_issue_list():
         "sandwich",
         "fruit bowl",
     } <= set(recipes())
+
+
+def test_cli_scene_path_without_lettuce_says_lettuce_is_missing(run_cli, tmp_path, fp1):
+    kitchen = tmp_path / "my_kitchen.json"
+    data = fp1.model_dump(mode="json", by_alias=True)
+    data["objects"] = [o for o in data["objects"] if o["type"] != "Lettuce"]
+    kitchen.write_text(json.dumps(data))
+    code, out, err = run_cli("plan", "make a salad", "--scene", kitchen)
+    assert code == 2 and "has no Lettuce" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli("plan", "make a salad with tomato not apple", "--json")
+    assert code == 0 and not any("Apple" in t for t in json.loads(out)["tasks"])
