@@ -48,6 +48,9 @@ class SessionConfig(Frozen):
     execution: Literal["event", "time"] = "event"
     replan_on: tuple[str, ...] = ("performance", "pause", "goal_change")
     goal_changes: Literal["replan", "ignore"] = "replan"
+    #: Learn each robot's rate (actual / estimated duration) too, and re-plan when a robot
+    #: task deviates by more than epsilon: physics estimates of a real robot are rarely exact.
+    learn_robot_rates: bool = True
 
 
 @dataclass
@@ -97,8 +100,10 @@ class Session:
 
     def __post_init__(self) -> None:
         self.world = World.initial(self.scene)
-        self.rates = {a.id: 1.0 for a in self.team.agents if a.kind == "human"}
-        self.observed = {h: [] for h in self.rates}
+        self.rates = {
+            a.id: 1.0 for a in self.team.agents if a.kind == "human" or self.config.learn_robot_rates
+        }
+        self.observed = {a: [] for a in self.rates}
         self.location = {a.id: None for a in self.team.agents}
         self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
         self._log(
@@ -184,6 +189,11 @@ class Session:
             base = self.problem.task(ex.task).duration.get(agent) if ex.task in self._problem_ids() else None
             if base:
                 self.observed[agent].append((t - ex.start - paused) / base)
+            if self.kind(agent) == "robot" and self.observed[agent]:
+                self.rates[agent] = sum(self.observed[agent]) / len(self.observed[agent])
+                late = abs((t - ex.start - paused) - ex.planned) > self.config.epsilon
+                if late and "performance" in self.config.replan_on and not self.finished():
+                    self._replan("performance")
         return ex
 
     def report_progress(self, human: str, t: float, implied_total: float) -> bool:

@@ -35,17 +35,29 @@ METHODS: dict[str, Method] = {
     ),
     "smart-llm": Method(
         "smart-llm",
-        SessionConfig(solver="capability", execution="time", replan_on=_STATIC, goal_changes="ignore"),
+        SessionConfig(
+            solver="capability",
+            execution="time",
+            replan_on=_STATIC,
+            goal_changes="ignore",
+            learn_robot_rates=False,
+        ),
         description="capability-based allocation, static per-agent lists, time-triggered, no re-planning",
     ),
     "lip-llm": Method(
         "lip-llm",
-        SessionConfig(solver="layered-lp", execution="time", replan_on=_STATIC, goal_changes="ignore"),
+        SessionConfig(
+            solver="layered-lp",
+            execution="time",
+            replan_on=_STATIC,
+            goal_changes="ignore",
+            learn_robot_rates=False,
+        ),
         description="LP allocation layer by layer, static, time-triggered, no re-planning",
     ),
     "llamar": Method(
         "llamar",
-        SessionConfig(solver="greedy", replan_on=("goal_change",)),
+        SessionConfig(solver="greedy", replan_on=("goal_change",), learn_robot_rates=False),
         step_replan=True,
         description="greedy step-wise allocation re-decided after every step, no optimiser",
     ),
