@@ -113,7 +113,7 @@ def main() -> None:
         )
         for solver, r in results.items():
             s = r["schedule"]
-            gap = 100 * (s.makespan - best_bound) / s.makespan if s.makespan else 0.0
+            gap = max(0.0, 100 * (s.makespan - best_bound) / s.makespan) if s.makespan else 0.0
             ratio = ""
             if solver == "cpsat" and "milp" in results:
                 ratio = f"{r['seconds'] / results['milp']['seconds']:.3f}"
