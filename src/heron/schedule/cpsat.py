@@ -101,12 +101,12 @@ class CpSatScheduler:
                     time.perf_counter() - t0,
                 )
             if status == cp_model.MODEL_INVALID:
-                raise SolverError(f"CP-SAT rejected the model: {model.model.Validate()}")
+                raise SolverError(f"CP-SAT rejected the model: {model.model.validate()}")
             return self._fallback(
                 problem, greedy, lb, t0, "time limit reached before CP-SAT found a schedule"
             )
-        makespan_ms = int(solver.Value(model.makespan))
-        bound_ms = int(solver.BestObjectiveBound()) // scale
+        makespan_ms = int(solver.value(model.makespan))
+        bound_ms = int(solver.best_objective_bound) // scale
         proven = status == cp_model.OPTIMAL
         entries = model.entries(solver)
         remaining = time_limit * self.secondary_share if self.deterministic else self._budget(time_limit, t0)
@@ -154,8 +154,8 @@ class _Model:
             for t in tasks
         )
         horizon = max(horizon, now, ms(lb)) + 1
-        self.start = {t: m.NewIntVar(now, horizon, f"s[{t}]") for t in self.task_ids}
-        self.end = {t: m.NewIntVar(now, horizon, f"e[{t}]") for t in self.task_ids}
+        self.start = {t: m.new_int_var(now, horizon, f"s[{t}]") for t in self.task_ids}
+        self.end = {t: m.new_int_var(now, horizon, f"e[{t}]") for t in self.task_ids}
         self.x: dict[tuple[str, str], cp_model.IntVar] = {}
         self.dur: dict[tuple[str, str], int] = {}
         per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in ready}
@@ -167,32 +167,32 @@ class _Model:
                 if agent not in ready:
                     continue
                 d = ms(running[tid].remaining) if tid in running else ms(seconds)
-                lit = m.NewBoolVar(f"x[{tid},{agent}]")
-                iv = m.NewOptionalIntervalVar(self.start[tid], d, self.end[tid], lit, f"i[{tid},{agent}]")
+                lit = m.new_bool_var(f"x[{tid},{agent}]")
+                iv = m.new_optional_interval_var(self.start[tid], d, self.end[tid], lit, f"i[{tid},{agent}]")
                 self.x[tid, agent], self.dur[tid, agent] = lit, d
                 per_agent[agent].append(iv)
                 for res in task.resources:
                     per_resource.setdefault(res, []).append(iv)
                 if tid not in running:
-                    m.Add(self.start[tid] >= ready[agent]).OnlyEnforceIf(lit)
+                    m.add(self.start[tid] >= ready[agent]).only_enforce_if(lit)
                 lits.append(lit)
-            m.AddExactlyOne(lits)
+            m.add_exactly_one(lits)
             if tid in running:
-                m.Add(self.x[tid, running[tid].agent] == 1)
-                m.Add(self.start[tid] == now)
+                m.add(self.x[tid, running[tid].agent] == 1)
+                m.add(self.start[tid] == now)
         for a, b in problem.open_deps():
-            m.Add(self.end[a] <= self.start[b])
+            m.add(self.end[a] <= self.start[b])
         for intervals in (*per_agent.values(), *per_resource.values()):
             if len(intervals) > 1:
-                m.AddNoOverlap(intervals)
+                m.add_no_overlap(intervals)
         self._add_travel(ready)
-        self.makespan = m.NewIntVar(max(now, ms(lb) - 1), horizon, "makespan")
+        self.makespan = m.new_int_var(max(now, ms(lb) - 1), horizon, "makespan")
         for t in self.task_ids:
-            m.Add(self.makespan >= self.end[t])
+            m.add(self.makespan >= self.end[t])
         for agent, r in ready.items():  # redundant per-agent load cut: helps on large instances
             load = [self.dur[k] * lit for k, lit in self.x.items() if k[1] == agent]
             if load:
-                m.Add(r + sum(load) <= self.makespan)
+                m.add(r + sum(load) <= self.makespan)
         self._hint(hint)
 
     def _max_travel(self, agent: str) -> int:
@@ -223,29 +223,29 @@ class _Model:
                 g.add_edges_from(p.open_deps())
                 closure = nx.transitive_closure_dag(g)
             node = {t: i + 1 for i, t in enumerate(mine)}
-            empty = m.NewBoolVar(f"empty[{agent}]")
+            empty = m.new_bool_var(f"empty[{agent}]")
             arcs: list[tuple[int, int, cp_model.IntVar]] = [(0, 0, empty)]
             for t in mine:
                 lit = self.x[t, agent]
-                m.AddImplication(lit, empty.Not())
-                arcs.append((node[t], node[t], lit.Not()))
-                first = m.NewBoolVar(f"first[{agent},{t}]")
-                last = m.NewBoolVar(f"last[{agent},{t}]")
+                m.add_implication(lit, empty.negated())
+                arcs.append((node[t], node[t], lit.negated()))
+                first = m.new_bool_var(f"first[{agent},{t}]")
+                last = m.new_bool_var(f"last[{agent},{t}]")
                 arcs += [(0, node[t], first), (node[t], 0, last)]
                 travel = ms(p.travel_time(agent, None, p.task(t).start_location))
                 if t in running:
-                    m.Add(first == 1)
+                    m.add(first == 1)
                 else:
-                    m.Add(self.start[t] >= ready[agent] + travel).OnlyEnforceIf(first)
+                    m.add(self.start[t] >= ready[agent] + travel).only_enforce_if(first)
             for a in mine:
                 for b in mine:
                     if a == b or closure.has_edge(b, a) or b in running:
                         continue
-                    lit = m.NewBoolVar(f"arc[{agent},{a},{b}]")
+                    lit = m.new_bool_var(f"arc[{agent},{a},{b}]")
                     arcs.append((node[a], node[b], lit))
                     gap = ms(p.travel_time(agent, p.task(a).end_location, p.task(b).start_location))
-                    m.Add(self.start[b] >= self.end[a] + gap).OnlyEnforceIf(lit)
-            m.AddCircuit(arcs)
+                    m.add(self.start[b] >= self.end[a] + gap).only_enforce_if(lit)
+            m.add_circuit(arcs)
 
     def _hint(self, hint: list[Entry]) -> None:
         by_task = {e.task: e for e in hint}
@@ -253,30 +253,30 @@ class _Model:
             e = by_task.get(tid)
             if e is None:
                 continue
-            self.model.AddHint(self.start[tid], ms(e.start))
+            self.model.add_hint(self.start[tid], ms(e.start))
             for (t, agent), lit in self.x.items():
                 if t == tid:
-                    self.model.AddHint(lit, int(agent == e.agent))
+                    self.model.add_hint(lit, int(agent == e.agent))
 
     def minimise_makespan(self) -> None:
-        self.model.Minimize(self.makespan)
+        self.model.minimize(self.makespan)
 
     def minimise_lexicographic(self, balance_weight: int, switch_weight: int) -> int:
         """Minimise makespan * scale + secondary, scale > any secondary value; return scale."""
         terms, worst = self._secondary(balance_weight, switch_weight)
         scale = worst + 1
-        self.model.Minimize(scale * self.makespan + (sum(terms) if terms else 0))
+        self.model.minimize(scale * self.makespan + (sum(terms) if terms else 0))
         return scale
 
     def fix_makespan_and_refine(
         self, makespan_ms: int, balance_weight: int, switch_weight: int, best: list[Entry]
     ) -> None:
         """Keep the makespan, then minimise imbalance (ms) and agent switches."""
-        self.model.Add(self.makespan <= makespan_ms)
-        self.model.ClearHints()
+        self.model.add(self.makespan <= makespan_ms)
+        self.model.clear_hints()
         self._hint(best)
         terms, _ = self._secondary(balance_weight, switch_weight)
-        self.model.Minimize(sum(terms) if terms else 0)
+        self.model.minimize(sum(terms) if terms else 0)
 
     def _secondary(self, balance_weight: int, switch_weight: int) -> tuple[list, int]:
         """Imbalance between human and robot busy time (ms) and switches along dependencies.
@@ -292,17 +292,17 @@ class _Model:
             busy[kind] = sum(terms) if terms else 0
         terms = []
         if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
-            imbalance = m.NewIntVar(0, total, "imbalance")
-            m.AddAbsEquality(imbalance, busy["human"] - busy["robot"])
+            imbalance = m.new_int_var(0, total, "imbalance")
+            m.add_abs_equality(imbalance, busy["human"] - busy["robot"])
             terms.append(balance_weight * imbalance)
             worst += balance_weight * total
         if switch_weight:
             for a, b in p.open_deps():
-                sw = m.NewBoolVar(f"switch[{a},{b}]")
+                sw = m.new_bool_var(f"switch[{a},{b}]")
                 for agent in p.agent_ids():
                     xa, xb = self.x.get((a, agent)), self.x.get((b, agent))
                     if xa is not None:
-                        m.Add(sw >= xa - (xb if xb is not None else 0))
+                        m.add(sw >= xa - (xb if xb is not None else 0))
                 terms.append(switch_weight * MS * sw)
                 worst += switch_weight * MS
         return terms, worst
@@ -319,18 +319,18 @@ class _Model:
         solver.parameters.max_time_in_seconds = max(0.01, time_limit)
         solver.parameters.num_workers = workers
         solver.parameters.random_seed = seed
-        return solver.Solve(self.model), solver
+        return solver.solve(self.model), solver
 
     def entries(self, solver: cp_model.CpSolver) -> list[Entry]:
         out = []
         for tid in self.task_ids:
-            agent = next(a for (t, a), lit in self.x.items() if t == tid and solver.Value(lit))
+            agent = next(a for (t, a), lit in self.x.items() if t == tid and solver.value(lit))
             out.append(
                 Entry(
                     task=tid,
                     agent=agent,
-                    start=solver.Value(self.start[tid]) / MS,
-                    end=solver.Value(self.end[tid]) / MS,
+                    start=solver.value(self.start[tid]) / MS,
+                    end=solver.value(self.end[tid]) / MS,
                 )
             )
         return out
