@@ -57,7 +57,7 @@ def schedule_lines(schedule: Schedule, now: float = 0.0) -> list[str]:
         f"--- Optimal Schedule (from t={now:.2f}s, Makespan: {schedule.makespan:.2f}s) ---"
         if schedule.status == "OPTIMAL"
         else f"--- Schedule (from t={now:.2f}s, Makespan: {schedule.makespan:.2f}s, "
-        f"lower bound {schedule.lower_bound:.2f}s) ---"
+        f"lower bound {schedule.lower_bound:.2f}s, gap {100 * (schedule.gap or 0.0):.1f} %) ---"
     )
     for e in sorted(schedule.entries, key=lambda e: (e.start, e.agent, e.task)):
         travel = f"  (travel {e.travel:.2f}s)" if e.travel > 0 else ""

@@ -257,11 +257,6 @@ class TaskGraph(Frozen):
         keep = tuple(d for d in self.deps if red.has_edge(*d))
         return self if keep == self.deps else self.replace(deps=keep)
 
-    def topological_order(self) -> list[str]:
-        """Ids in a dependency-respecting order, ties broken by position in `tasks`."""
-        pos = {t: i for i, t in enumerate(self.ids())}
-        return list(nx.lexicographical_topological_sort(self.digraph(), key=pos.__getitem__))
-
     def check_in_scene(self, scene: Scene) -> None:
         for task in self.tasks:
             task.check_in_scene(scene)
