@@ -134,7 +134,6 @@ def test_estimator_overrules_unsafe_capability_and_implausible_times(llm_env, fp
     est = json.loads(PAPER_EST)
     est["capability"]["slice_Tomato"] = {"robot": 1, "human": 1}
     est["mani_time"]["pickup_Bowl"] = 300.0
-    graph = LLMDecomposer.__new__(LLMDecomposer)  # not used: build the graph directly
     from heron.agents import default_team
     from heron.api import load_graph
 

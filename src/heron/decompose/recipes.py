@@ -12,7 +12,7 @@ transitively reduced.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 from typing import Any
@@ -128,7 +128,6 @@ class RecipeDecomposer:
     """The default decomposer; `work_area` must match the estimator's if given."""
 
     work_area: str | None = None
-    notes: list[str] = field(default_factory=list)
 
     def decompose(self, utterance: str, scene: Scene, current: GoalSpec | None = None) -> TaskGraph:
         return build_graph(parse_goal(utterance, current), scene, self.work_area, current)
