@@ -42,13 +42,16 @@ def infeasible(problem: Problem, solver: str, reason: str, seconds: float = 0.0)
     return Schedule(status="INFEASIBLE", solver=solver, reason=reason, solve_seconds=seconds)
 
 
-def fastest(problem: Problem, task_id: str) -> float:
-    """The task's shortest duration over the agents that can ever do it."""
+def fastest_all(problem: Problem) -> dict[str, float]:
+    """Every open task's shortest duration (a running task's remaining time)."""
     running = {r.task: r.remaining for r in problem.running}
-    if task_id in running:
-        return running[task_id]
-    task = problem.task(task_id)
-    return min(d for a, d in task.duration.items() if problem.ready_time(a) is not None)
+    ready = {a: problem.ready_time(a) for a in problem.agent_ids()}
+    return {
+        t.id: running[t.id]
+        if t.id in running
+        else min(d for a, d in t.duration.items() if ready.get(a) is not None)
+        for t in problem.open_tasks()
+    }
 
 
 def lower_bound(problem: Problem, lp: bool = True) -> float:
@@ -61,36 +64,34 @@ def lower_bound(problem: Problem, lp: bool = True) -> float:
     tasks = problem.open_tasks()
     if not tasks:
         return problem.now
-    ready = [r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None]
-    min(ready) if ready else problem.now
+    ready = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
+    work = fastest_all(problem)
     g = nx.DiGraph()
     g.add_nodes_from(t.id for t in tasks)
     g.add_edges_from(problem.open_deps())
-    finish: dict[str, float] = {}
+    order = list(nx.topological_sort(g))
     running = {r.task for r in problem.running}
-    for tid in nx.topological_sort(g):
-        task = problem.task(tid)
-        if tid in running:
-            base = problem.now
-        else:
-            able = [problem.ready_time(a) for a in task.duration if problem.ready_time(a) is not None]
-            base = min(able)  # type: ignore[type-var]
+    finish: dict[str, float] = {}
+    for tid in order:
+        base = problem.now if tid in running else min(ready[a] for a in problem.task(tid).duration if a in ready)
         start = max([base, *(finish[p] for p in g.predecessors(tid))])
-        finish[tid] = start + fastest(problem, tid)
+        finish[tid] = start + work[tid]
     path = max(finish.values())
-    busy = sum(fastest(problem, t.id) for t in tasks)
-    usable = [(r, a) for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None]
-    load = (busy + sum(r for r, _ in usable)) / max(1, len(usable))
+    load = (sum(work.values()) + sum(ready.values())) / max(1, len(ready))
     tail: dict[str, float] = {}
-    for tid in reversed(list(nx.topological_sort(g))):
-        tail[tid] = max((fastest(problem, s) + tail[s] for s in g.successors(tid)), default=0.0)
-    head = {tid: finish[tid] - fastest(problem, tid) for tid in finish}
-    hbt = head_body_tail_bound(problem, head, tail, {a for _, a in usable})
+    for tid in reversed(order):
+        tail[tid] = max((work[s] + tail[s] for s in g.successors(tid)), default=0.0)
+    head = {tid: finish[tid] - work[tid] for tid in finish}
+    hbt = head_body_tail_bound(problem, head, tail, work, set(ready))
     return max(path, load, hbt, assignment_lp_bound(problem) if lp else 0.0, problem.now)
 
 
 def head_body_tail_bound(
-    problem: Problem, head: dict[str, float], tail: dict[str, float], usable: set[str]
+    problem: Problem,
+    head: dict[str, float],
+    tail: dict[str, float],
+    work: dict[str, float],
+    usable: set[str],
 ) -> float:
     """Tasks that only a group of m agents can do, all starting after h: h + work/m + min tail.
 
@@ -110,7 +111,6 @@ def head_body_tail_bound(
         ]
         if not members:
             continue
-        work = {t: fastest(problem, t) for t in members}
         for key, other in ((head, tail), (tail, head)):
             ordered = sorted(members, key=lambda t: key[t], reverse=True)
             total, least_other = 0.0, float("inf")

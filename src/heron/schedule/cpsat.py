@@ -86,7 +86,7 @@ class CpSatScheduler:
         if small or not secondary:
             # One solve: makespan first by a weight larger than any secondary value can reach.
             scale = model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-            status, solver = model.run(self._budget(time_limit, t0), workers, self.seed)
+            status, solver = model.run(self._budget(time_limit, t0), workers, self.seed, light=small)
         else:
             model.minimise_makespan()
             scale = 1
@@ -135,13 +135,24 @@ class CpSatScheduler:
         return feasible(problem, greedy, self.name, t0, reason=f"{why}; returning the greedy schedule")
 
 
+class _CpModel(cp_model.CpModel):
+    """CpModel without the deprecated camelCase aliases it adds to every instance.
+
+    Building those aliases costs ~0.7 ms a model, a tenth of a small solve; we use the
+    snake_case API only.
+    """
+
+    def _add_pre_pep8_methods(self) -> None:
+        return None
+
+
 class _Model:
     """The CP-SAT model of one Problem; built once, re-solved for the secondary objective."""
 
     def __init__(self, problem: Problem, hint: list[Entry], lb: float, deterministic: bool = False) -> None:
         self.problem = problem
         self.deterministic = deterministic
-        m = self.model = cp_model.CpModel()
+        m = self.model = _CpModel()
         tasks = problem.open_tasks()
         self.task_ids = [t.id for t in tasks]
         running = {r.task: r for r in problem.running}
@@ -279,16 +290,21 @@ class _Model:
         self.model.minimize(sum(terms) if terms else 0)
 
     def _secondary(self, balance_weight: int, switch_weight: int) -> tuple[list, int]:
-        """Imbalance between human and robot busy time (ms) and switches along dependencies.
+        """Imbalance between human and robot busy time and switches along dependencies.
 
-        Returns the weighted terms and the largest value their sum can take.
+        Both count in whole seconds (a switch weighs as one second of imbalance): proving
+        the optimum of a millisecond imbalance took CP-SAT 40x longer on 5-agent models
+        for differences nobody notices. Returns the weighted terms and their largest sum.
         """
         m, p = self.model, self.problem
-        total = sum(max(d for (t, _), d in self.dur.items() if t == tid) for tid in self.task_ids)
+        if not balance_weight and not switch_weight:
+            return [], 0
+        seconds = {k: round(d / MS) for k, d in self.dur.items()}
+        total = sum(max(d for (t, _), d in seconds.items() if t == tid) for tid in self.task_ids)
         worst = 0
         busy: dict[str, cp_model.LinearExpr] = {}
         for kind in ("human", "robot"):
-            terms = [self.dur[k] * lit for k, lit in self.x.items() if p.kind_of(k[1]) == kind]
+            terms = [seconds[k] * lit for k, lit in self.x.items() if p.kind_of(k[1]) == kind]
             busy[kind] = sum(terms) if terms else 0
         terms = []
         if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
@@ -303,16 +319,27 @@ class _Model:
                     xa, xb = self.x.get((a, agent)), self.x.get((b, agent))
                     if xa is not None:
                         m.add(sw >= xa - (xb if xb is not None else 0))
-                terms.append(switch_weight * MS * sw)
-                worst += switch_weight * MS
+                terms.append(switch_weight * sw)
+                worst += switch_weight
         return terms, worst
 
     def run(
-        self, time_limit: float, workers: int, seed: int, presolve: bool = True
+        self, time_limit: float, workers: int, seed: int, presolve: bool = True, light: bool = False
     ) -> tuple[int, cp_model.CpSolver]:
-        """Solve; `presolve=False` for the refinement, whose presolve can overrun the limit."""
+        """Solve; `presolve=False` for the refinement, whose presolve can overrun the limit.
+
+        `light` (small models): no LP relaxation, probing or symmetry detection and one
+        presolve round. On the paper's graphs and on random DAGs of up to 40 tasks this
+        proves optimality 1.5-20x sooner (the travel-aware salad: 0.7 s -> 0.03 s); the
+        bench measures it.
+        """
         solver = cp_model.CpSolver()
         solver.parameters.cp_model_presolve = presolve
+        if light:
+            solver.parameters.linearization_level = 0
+            solver.parameters.cp_model_probing_level = 0
+            solver.parameters.symmetry_level = 0
+            solver.parameters.max_presolve_iterations = 1
         if self.deterministic:
             solver.parameters.max_deterministic_time = max(0.01, time_limit)
             time_limit = 10.0 * time_limit + 5.0  # the clock only guards against a hang
