@@ -73,7 +73,8 @@ def lower_bound(problem: Problem, lp: bool = True) -> float:
     running = {r.task for r in problem.running}
     finish: dict[str, float] = {}
     for tid in order:
-        base = problem.now if tid in running else min(ready[a] for a in problem.task(tid).duration if a in ready)
+        able = (ready[a] for a in problem.task(tid).duration if a in ready)
+        base = problem.now if tid in running else min(able)
         start = max([base, *(finish[p] for p in g.predecessors(tid))])
         finish[tid] = start + work[tid]
     path = max(finish.values())
