@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import networkx as nx
 
 from heron.problem import Entry, Problem, Schedule
@@ -127,8 +129,17 @@ def assignment_lp_bound(problem: Problem) -> float:
     return assignment_lp(problem)[0]
 
 
-def assignment_lp(problem: Problem) -> tuple[float, dict[tuple[str, str], float]]:
-    """The assignment LP's optimum and its fractional assignment x[(task, agent)]."""
+def assignment_lp(
+    problem: Problem, phases: int = 1, by: Literal["head", "tail"] = "head", phase_weight: float = 0.1
+) -> tuple[float, dict[tuple[str, str], float]]:
+    """The assignment LP's optimum and its fractional assignment x[(task, agent)].
+
+    With `phases` > 1 it also keeps every agent's load even over time: the tasks are cut
+    into `phases` prefixes by earliest start (`by="head"`) or by longest remaining chain
+    (`by="tail"`, longest first), and `phase_weight` x the largest load of each prefix is
+    added to the objective. That assignment is a heuristic (the value is then no bound):
+    the plain LP spreads the total load but may give one agent all the late work.
+    """
     import numpy as np
     from scipy.optimize import linprog
     from scipy.sparse import coo_matrix
@@ -145,17 +156,31 @@ def assignment_lp(problem: Problem) -> tuple[float, dict[tuple[str, str], float]
         var += [(task.id, a, d) for a, d in task.duration.items() if a in col]
     if not var:
         return problem.now, {}
-    n = len(var) + 1  # last column: C
     task_row = {t: i for i, t in enumerate(dict.fromkeys(t for t, _, _ in var))}
+    prefixes = [set(task_row)]
+    if phases > 1:
+        head, tail = heads_and_tails(problem)
+        score = head if by == "head" else {t: -v for t, v in tail.items()}
+        cuts = np.quantile([score[t] for t in task_row], np.linspace(0, 1, phases + 1)[1:-1])
+        prefixes = [{t for t in task_row if score[t] <= cut} for cut in cuts] + prefixes
+    n = len(var) + len(prefixes)  # one load variable per prefix; the last is the makespan C
+    rows, cols, vals = [], [], []
+    for k, members in enumerate(prefixes):
+        for j, (t, a, d) in enumerate(var):
+            if t in members:
+                rows.append(k * len(agents) + col[a])
+                cols.append(j)
+                vals.append(d)
+        rows += [k * len(agents) + i for i in range(len(agents))]
+        cols += [len(var) + k] * len(agents)
+        vals += [-1.0] * len(agents)
+    ub = coo_matrix((vals, (rows, cols)), shape=(len(prefixes) * len(agents), n))
     eq = coo_matrix(
         ([1.0] * len(var), ([task_row[t] for t, _, _ in var], range(len(var)))), shape=(len(task_row), n)
     )
-    rows = [col[a] for _, a, _ in var] + list(range(len(agents)))
-    cols = list(range(len(var))) + [n - 1] * len(agents)
-    vals = [d for _, _, d in var] + [-1.0] * len(agents)
-    ub = coo_matrix((vals, (rows, cols)), shape=(len(agents), n))
-    ready = [problem.ready_time(a) or 0.0 for a in agents]
+    ready = [problem.ready_time(a) or 0.0 for a in agents] * len(prefixes)
     c = np.zeros(n)
+    c[len(var) :] = phase_weight
     c[-1] = 1.0
     res = linprog(
         c,
@@ -163,12 +188,28 @@ def assignment_lp(problem: Problem) -> tuple[float, dict[tuple[str, str], float]
         b_ub=-np.array(ready),
         A_eq=eq.tocsr(),
         b_eq=np.ones(len(task_row)),
-        bounds=[(0, 1)] * len(var) + [(0, None)],
+        bounds=[(0, 1)] * len(var) + [(0, None)] * len(prefixes),
         method="highs",
     )
     if res.status != 0:
         return problem.now, {}
-    return float(res.x[-1]), {(t, a): float(v) for (t, a, _), v in zip(var, res.x[:-1], strict=True)}
+    return float(res.x[-1]), {(t, a): float(v) for (t, a, _), v in zip(var, res.x[: len(var)], strict=True)}
+
+
+def heads_and_tails(problem: Problem) -> tuple[dict[str, float], dict[str, float]]:
+    """Per open task: the earliest start and the longest chain after it, fastest agents, no waits."""
+    work = fastest_all(problem)
+    g = nx.DiGraph()
+    g.add_nodes_from(work)
+    g.add_edges_from(problem.open_deps())
+    order = list(nx.topological_sort(g))
+    head: dict[str, float] = {}
+    for t in order:
+        head[t] = max((head[p] + work[p] for p in g.predecessors(t)), default=0.0)
+    tail: dict[str, float] = {}
+    for t in reversed(order):
+        tail[t] = max((work[s] + tail[s] for s in g.successors(t)), default=0.0)
+    return head, tail
 
 
 def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:

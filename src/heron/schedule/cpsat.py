@@ -10,7 +10,8 @@ the visiting order (the agent may drive ahead while it waits for a predecessor).
 Objective: minimise the makespan; then, with the makespan fixed at its optimum,
 improve balance between humans and robots and reduce agent switches along
 dependencies (weights `balance_weight`, `switch_weight`). A greedy schedule is the
-hint, and the answer if CP-SAT finds nothing in time.
+hint, and the answer if CP-SAT finds nothing in time; above SMALL_TASKS tasks the
+assignment search (`heron.schedule.search`) improves that hint first.
 """
 
 from __future__ import annotations
@@ -32,12 +33,15 @@ from heron.schedule.common import (
     sequence_travel,
 )
 from heron.schedule.greedy import best_greedy
+from heron.schedule.search import search_assignment
 
 MS = 1000
 #: Above this many tasks per agent, travel circuits are replaced by no-overlap only.
 MAX_CIRCUIT_TASKS = 120
 #: Up to this many open tasks, one weighted solve replaces the two lexicographic ones.
 SMALL_TASKS = 40
+#: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
+MOVES_PER_TASK_SECOND = 20_000
 
 
 def ms(seconds: float) -> int:
@@ -52,6 +56,8 @@ class CpSatScheduler:
     balance_weight: int = 1
     switch_weight: int = 1
     secondary_share: float = 0.3
+    #: Share of the time limit for the assignment search on large models (above SMALL_TASKS).
+    search_share: float = 0.4
     #: Bound the search by CP-SAT's deterministic time instead of the clock, so the same
     #: problem always gives the same schedule, however loaded the machine (the wall clock
     #: then only guards against a hang, at 10x + 5 s).
@@ -79,6 +85,15 @@ class CpSatScheduler:
                 solve_seconds=time.perf_counter() - t0,
             )
         greedy = best_greedy(problem, preference)
+        if not small:
+            searched = search_assignment(
+                problem,
+                seconds=None if self.deterministic else time_limit * self.search_share,
+                moves=self._search_moves(time_limit, len(open_tasks)),
+                seed=self.seed,
+                preference=preference,
+            )
+            greedy = min(greedy, searched, key=lambda es: max(e.end for e in es))
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
         workers = 1 if small else self.workers
@@ -126,6 +141,13 @@ class CpSatScheduler:
             solver=self.name,
             entries=tuple(entries),
         )
+
+    def _search_moves(self, time_limit: float, tasks: int) -> int:
+        """Moves of the assignment search: bounded by the clock, or in deterministic mode by a
+        count that fits the same share of the limit on this kind of machine."""
+        if not self.deterministic:
+            return 1_000_000
+        return max(1, int(time_limit * self.search_share * MOVES_PER_TASK_SECOND / tasks))
 
     def _budget(self, time_limit: float, t0: float) -> float:
         """Time left; in deterministic mode the whole limit (it is CP-SAT's own clock)."""

@@ -1,0 +1,153 @@
+"""Assignment search for large problems: who does what, found by local search.
+
+CP-SAT proves small problems optimal in milliseconds, but with hundreds of tasks and
+several agents its own search barely moves from the hint in a few seconds. What
+decides the makespan there is the assignment; the order then follows well from a
+list rule. So: start from several LP assignments (the plain assignment LP, and ones
+that keep each agent's load even over time), sequence each with a non-delay dispatch,
+then move single tasks to other agents, mostly off the agent that finishes last,
+keeping a move when the makespan does not grow. The best schedule is CP-SAT's hint.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+
+import networkx as nx
+import numpy as np
+
+from heron.problem import Entry, Problem
+from heron.schedule.common import assignment_lp
+
+#: LP variants whose rounded assignments seed the search: (phases, prefix order).
+STARTS: tuple[tuple[int, str], ...] = ((1, "head"), (5, "head"), (10, "head"), (10, "tail"), (20, "tail"))
+#: Share of moves that take a task off the agent finishing last (the rest: any task).
+LATE_SHARE = 0.7
+
+
+def dispatch(problem: Problem, agent_of: dict[str, str]) -> list[Entry]:
+    """The non-delay schedule of a fixed assignment.
+
+    Whenever an agent can start one of its tasks whose predecessors are done, it
+    starts the one with the longest chain after it (assigned durations). Travel from
+    the agent's previous task, resources, ready times and running tasks are respected.
+    """
+    running = {r.task: r for r in problem.running}
+    g = nx.DiGraph()
+    g.add_nodes_from(agent_of)
+    g.add_edges_from(problem.open_deps())
+    tail: dict[str, float] = {}
+    for t in reversed(list(nx.topological_sort(g))):
+        own = running[t].remaining if t in running else problem.task(t).duration[agent_of[t]]
+        tail[t] = own + max((tail[s] for s in g.successors(t)), default=0.0)
+    free = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
+    where: dict[str, str | None] = {a: None for a in free}
+    resource_free: dict[str, float] = {}
+    indegree = {t: g.in_degree(t) for t in g}
+    release: dict[str, float] = {}
+    pending: dict[str, list[str]] = {a: [] for a in free}
+    events: list[tuple[float, str]] = []  # (end, task) of started tasks
+    entries: list[Entry] = []
+
+    def start(tid: str, agent: str, begin: float, length: float, travel: float) -> None:
+        task = problem.task(tid)
+        end = begin + length
+        entries.append(
+            Entry(task=tid, agent=agent, start=round(begin, 3), end=round(end, 3), travel=round(travel, 3))
+        )
+        free[agent], where[agent] = end, task.end_location
+        for r in task.resources:
+            resource_free[r] = max(resource_free.get(r, 0.0), end)
+        heapq.heappush(events, (end, tid))
+
+    for run in problem.running:
+        start(run.task, run.agent, problem.now, run.remaining, 0.0)
+    for t, d in indegree.items():
+        if d == 0 and t not in running:
+            release[t] = problem.now
+            pending[agent_of[t]].append(t)
+    while events or any(pending.values()):
+        best: tuple[float, float, str, str, float] | None = None  # (start, -tail, task, agent, travel)
+        for agent, tasks in pending.items():
+            if not tasks:
+                continue
+            opens = max(free[agent], min(release[t] for t in tasks))
+            tid = max((t for t in tasks if release[t] <= opens), key=tail.__getitem__)
+            task = problem.task(tid)
+            travel = problem.travel_time(agent, where[agent], task.start_location)
+            begin = max(
+                [free[agent] + travel, release[tid], *(resource_free.get(r, 0.0) for r in task.resources)]
+            )
+            if best is None or (begin, -tail[tid]) < best[:2]:
+                best = (begin, -tail[tid], tid, agent, travel)
+        if best is None or (events and events[0][0] <= best[0]):
+            end, done = heapq.heappop(events)
+            for s in g.successors(done):
+                indegree[s] -= 1
+                if indegree[s] == 0:
+                    release[s] = end
+                    pending[agent_of[s]].append(s)
+            continue
+        begin, _, tid, agent, travel = best
+        pending[agent].remove(tid)
+        start(tid, agent, begin, problem.task(tid).duration[agent], travel)
+    return entries
+
+
+def _span(problem: Problem, entries: list[Entry]) -> float:
+    return max([problem.now, *(e.end for e in entries)])
+
+
+def search_assignment(
+    problem: Problem,
+    seconds: float | None,
+    moves: int,
+    seed: int = 0,
+    preference: dict[tuple[str, str], float] | None = None,
+) -> list[Entry]:
+    """The best schedule found from the LP starts by single-task moves.
+
+    Stops after `moves` tried moves or `seconds` of wall clock (None: moves only, so
+    the same problem and seed always give the same schedule). `preference` is the
+    plain assignment LP's answer when the caller has it already.
+    """
+    t0 = time.perf_counter()
+    running = {r.task: r.agent for r in problem.running}
+    usable = {a for a in problem.agent_ids() if problem.ready_time(a) is not None}
+    options = {
+        t.id: [running[t.id]] if t.id in running else [a for a in t.duration if a in usable]
+        for t in problem.open_tasks()
+    }
+    best: tuple[float, dict[str, str], list[Entry]] | None = None
+    for phases, by in STARTS:
+        if phases == 1 and preference is not None:
+            x = preference
+        else:
+            x = assignment_lp(problem, phases=phases, by=by)[1]  # type: ignore[arg-type]
+        agent_of = {t: max(opts, key=lambda a, t=t: x.get((t, a), 0.0)) for t, opts in options.items()}
+        entries = dispatch(problem, agent_of)
+        if best is None or _span(problem, entries) < best[0]:
+            best = (_span(problem, entries), agent_of, entries)
+    assert best is not None
+    span, agent_of, entries = best
+    movable = [t for t, opts in options.items() if len(opts) > 1]
+    rng = np.random.default_rng(seed)
+    for _ in range(moves if movable else 0):
+        if seconds is not None and time.perf_counter() - t0 > seconds:
+            break
+        if rng.random() < LATE_SHARE:
+            finish: dict[str, float] = {}
+            for e in entries:
+                finish[e.agent] = max(finish.get(e.agent, 0.0), e.end)
+            late = max(finish, key=finish.__getitem__)
+            pool = [t for t in movable if agent_of[t] == late] or movable
+        else:
+            pool = movable
+        tid = pool[int(rng.integers(len(pool)))]
+        others = [a for a in options[tid] if a != agent_of[tid]]
+        candidate = {**agent_of, tid: others[int(rng.integers(len(others)))]}
+        tried = dispatch(problem, candidate)
+        if _span(problem, tried) <= span:
+            span, agent_of, entries = _span(problem, tried), candidate, tried
+    return entries
