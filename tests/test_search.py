@@ -90,7 +90,7 @@ def test_search_is_reproducible_valid_and_no_worse_than_its_lp_start():
 def test_200_tasks_5_agents_within_5_percent_of_the_bound():
     """The issue's target, with a deterministic budget (the same moves on any machine)."""
     p = random_problem(200, 2, 3, seed=200)
-    s = CpSatScheduler(deterministic=True).solve(p, time_limit=2.0)
+    s = CpSatScheduler(deterministic=True).solve(p, time_limit=0.5)
     assert schedule_violations(p, s) == []
     bound = lower_bound(p)
     assert (s.makespan - bound) / s.makespan <= 0.05
