@@ -22,16 +22,28 @@ from rich.table import Table
 from heron.problem import AgentTravel, Problem, check_schedule
 from heron.schedule import get_scheduler
 from heron.schedule.common import lower_bound, retime
+from heron.schedule.cpsat import CpSatScheduler
 from instances import paper_problems, random_problem
 
 MILP_MAX_TASKS = 50
+
+
+#: Solvers of the table. `cpsat-makespan` is CP-SAT with the MILP's objective (makespan
+#: only, no balance or switch terms): the like-for-like speed comparison.
+SOLVERS = {
+    "cpsat": lambda: get_scheduler("cpsat"),
+    "cpsat-makespan": lambda: CpSatScheduler(balance_weight=0, switch_weight=0),
+    "milp": lambda: get_scheduler("milp"),
+    "greedy": lambda: get_scheduler("greedy"),
+    "fifo": lambda: get_scheduler("fifo"),
+}
 
 
 def run(solver: str, problem: Problem, time_limit: float, repeats: int) -> dict:
     times, schedule = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        schedule = get_scheduler(solver).solve(problem, time_limit=time_limit)
+        schedule = SOLVERS[solver]().solve(problem, time_limit=time_limit)
         times.append(time.perf_counter() - t0)
     assert schedule is not None
     if schedule.has_solution:
@@ -66,7 +78,7 @@ def travel_comparison(console: Console) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="paper graphs and sizes up to 50 only")
-    parser.add_argument("--repeats", type=int, default=5, help="runs per small instance (median)")
+    parser.add_argument("--repeats", type=int, default=11, help="runs per small instance (median)")
     args = parser.parse_args()
     console = Console(width=160)
     instances: list[tuple[str, Problem, float, int]] = []
@@ -97,8 +109,8 @@ def main() -> None:
     for label, problem, limit, reps in instances:
         lb = lower_bound(problem)
         results = {}
-        for solver in ("cpsat", "milp", "greedy", "fifo"):
-            if solver == "milp" and len(problem.tasks) > MILP_MAX_TASKS:
+        for solver in SOLVERS:
+            if solver in ("milp", "cpsat-makespan") and len(problem.tasks) > MILP_MAX_TASKS:
                 continue
             results[solver] = run(solver, problem, limit, reps)
         best_bound = max(
@@ -115,7 +127,7 @@ def main() -> None:
             s = r["schedule"]
             gap = max(0.0, 100 * (s.makespan - best_bound) / s.makespan) if s.makespan else 0.0
             ratio = ""
-            if solver == "cpsat" and "milp" in results:
+            if solver.startswith("cpsat") and "milp" in results:
                 ratio = f"{r['seconds'] / results['milp']['seconds']:.3f}"
             table.add_row(
                 label,
