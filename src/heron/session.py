@@ -6,8 +6,9 @@ rate, and the current schedule; it re-plans on the verifier's triggers:
 
 - xi1 (performance): when a robot finishes a task, the human reports progress on the
   parallel task; if the implied duration differs from the plan by more than epsilon,
-  the human's remaining durations are rescaled by the observed rate (a running
-  estimate over every finished human task) and the schedule is re-solved;
+  the human's remaining durations are rescaled by the observed rate (the posterior
+  of the person's speed over every report, under the human model's prior: see
+  `human_rate`) and the schedule is re-solved;
 - xi2 (pause): the human is unavailable until resume; re-solve;
 - xi3 (goal change): the new utterance is decomposed against the current state; what
   is done stays done, what the new goal contradicts is undone; re-estimate, re-solve.
@@ -20,6 +21,7 @@ run. The same code serves simulated trials (heron.simulate), replays and live us
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -28,6 +30,7 @@ from heron.agents import Team
 from heron.decompose.recipes import RecipeDecomposer
 from heron.estimate import Estimate, Estimator
 from heron.estimate.physics import PhysicsEstimator
+from heron.human import HumanParams
 from heron.model import Frozen
 from heron.problem import AgentTravel, Problem, RunningTask, Schedule
 from heron.scene import Scene
@@ -37,6 +40,23 @@ from heron.tasks import SubTask, TaskGraph
 from heron.world import StepFailed, World, primitive_count
 
 Trigger = Literal["initial", "performance", "pause", "resume", "goal_change", "step"]
+
+
+def human_rate(samples: list[float], noise: float, prior: HumanParams | None = None) -> float:
+    """A human's speed multiplier from observed actual / planned ratios.
+
+    The posterior mean on the log scale under the human model's own prior on kappa
+    (log-normal around `mu` with spread `sigma`), each observation off by `noise`
+    (estimates of single verbs are often 25 % out, so one task says little), clipped
+    to the prior's range [m_min, m_max]. The plain mean of ratios let one badly
+    estimated verb (a 2 s estimate for a 5 s drawer) make the person 2.5x slower.
+    """
+    p = prior or HumanParams()
+    sigma = p.sigma / p.mu
+    logs = [math.log(max(r, 1e-9)) for r in samples]
+    precision = 1 / sigma**2 + len(logs) / noise**2
+    mean = (math.log(p.mu) / sigma**2 + sum(logs) / noise**2) / precision
+    return min(p.m_max, max(p.m_min, math.exp(mean)))
 
 
 class SessionConfig(Frozen):
@@ -51,6 +71,9 @@ class SessionConfig(Frozen):
     #: Learn each robot's rate (actual / estimated duration) too, and re-plan when a robot
     #: task deviates by more than epsilon: physics estimates of a real robot are rarely exact.
     learn_robot_rates: bool = True
+    #: Spread (log scale) of one actual / planned ratio around the person's true speed:
+    #: how much single observations are trusted against the human model's prior.
+    rate_noise: float = 0.25
 
 
 @dataclass
@@ -216,7 +239,7 @@ class Session:
         if base and ex is not None:
             samples.append((implied_total - ex.paused) / base)
         if samples:
-            self.rates[human] = sum(samples) / len(samples)
+            self.rates[human] = human_rate(samples, self.config.rate_noise)
         if ex is not None:
             ex.planned = implied_total
         self._replan("performance")

@@ -20,7 +20,13 @@ from heron.baselines import Method, get_method
 from heron.decompose.recipes import RecipeDecomposer
 from heron.estimate import Estimator
 from heron.estimate.physics import PhysicsEstimator
-from heron.estimate.reference import CommonSenseEstimator, TruthEstimator, reference_seconds
+from heron.estimate.reference import (
+    CalibratedEstimator,
+    CommonSenseEstimator,
+    TruthEstimator,
+    calibrate_robots,
+    reference_seconds,
+)
 from heron.human import HumanModel, Mode, TaskDraw, goal_change_utterance
 from heron.scene import Scene
 from heron.session import Session, SessionConfig
@@ -105,6 +111,10 @@ def simulate(
         graph = RecipeDecomposer().decompose(
             goal_change_utterance(graph.goal.dish), scene, current=graph.goal
         )
+    if method.calibrate_robots:
+        probe = GroundTruth(graph=graph, scene=scene, team=team)
+        factors = calibrate_robots(graph, scene, team, estimator, probe.duration)
+        estimator = CalibratedEstimator(estimator, factors)
     session = Session(scene=scene, team=team, graph=graph, config=config, estimator=estimator)
     truth = GroundTruth(graph=session.graph, scene=scene, team=team)
     env = simpy.Environment()

@@ -25,13 +25,19 @@ class Method:
     estimator: EstimatorKind = "physics"
     step_replan: bool = False
     knows_future: bool = False
+    #: Time one run of each robot verb before the trial and scale the robot's estimates
+    #: by measured / estimated (HERON's robot calibration; the baselines plan uncalibrated).
+    calibrate_robots: bool = False
     description: str = ""
 
 
 _STATIC = ()
 METHODS: dict[str, Method] = {
     "heron": Method(
-        "heron", SessionConfig(), description="CP-SAT, physics estimator, verifier and re-planning"
+        "heron",
+        SessionConfig(),
+        calibrate_robots=True,
+        description="CP-SAT, physics estimator with robot calibration, verifier and re-planning",
     ),
     "smart-llm": Method(
         "smart-llm",
@@ -70,6 +76,7 @@ METHODS: dict[str, Method] = {
     "heron-wo-milp": Method(
         "heron-wo-milp",
         SessionConfig(solver="fifo"),
+        calibrate_robots=True,
         description="FIFO scheduling instead of the optimiser",
     ),
     "oracle": Method(
