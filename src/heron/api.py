@@ -8,6 +8,7 @@ from heron.agents import Team, default_team, load_team
 from heron.errors import GraphError
 from heron.estimate import Estimate, Estimator
 from heron.estimate.physics import PhysicsEstimator
+from heron.estimate.reference import CalibratedEstimator
 from heron.io import read_data_file
 from heron.model import Frozen
 from heron.problem import Problem, Schedule
@@ -220,6 +221,8 @@ def simulate(
     graph = decompose(goal, scene)
     config = SessionConfig(time_limit=time_limit)
     trial = run_trial(graph, scene, team, seed=seed, mode=mode, config=config)  # type: ignore[arg-type]
+    estimator = trial.session.estimator
+    calibration = estimator.factors if isinstance(estimator, CalibratedEstimator) else {}
     if log is not None:
         trial.session.write_log(
             log,
@@ -230,6 +233,7 @@ def simulate(
                 "mode": mode,
                 "team": team.model_dump(mode="json"),
                 "config": config.model_dump(mode="json"),
+                "robot_calibration": [[robot, verb, f] for (robot, verb), f in calibration.items()],
                 "graph": {
                     **graph.to_paper_json(),
                     "goal": graph.goal.model_dump(mode="json") if graph.goal else None,
@@ -255,8 +259,13 @@ def replay(log: str | Path):
     graph = TaskGraph.from_names(graph_data["tasks"], graph_data["dependencies"])
     if graph_data.get("goal"):
         graph = graph.replace(goal=GoalSpec.model_validate(graph_data["goal"]))
+    factors = {(robot, verb): float(f) for robot, verb, f in header.get("robot_calibration", [])}
     session = Session(
-        scene=scene, team=team, graph=graph, config=SessionConfig.model_validate(header["config"])
+        scene=scene,
+        team=team,
+        graph=graph,
+        config=SessionConfig.model_validate(header["config"]),
+        estimator=CalibratedEstimator(PhysicsEstimator(), factors),
     )
     for event in lines[1:]:
         if event.get("type") in INPUT_EVENTS:
