@@ -154,3 +154,16 @@ def test_llm_answers_are_cached_in_the_store(tmp_path, monkeypatch):
     assert first["success"] == second["success"]
     with sqlite3.connect(store.path) as con:
         assert con.execute("SELECT COUNT(*) FROM llm_cache").fetchone()[0] == 1
+
+
+def test_heron_beats_the_step_wise_greedy_on_every_paper_task(tmp_path):
+    """The Table 1 claim on a small grid: paired trials, HERON's mean TI below LLaMAR-like's."""
+    tasks = ["salad", "baking", "chicken", "pasta"]
+    store = Store(tmp_path / "t.sqlite")
+    specs = grid(tasks, ["heron", "llamar"], 6, seed=3, time_limit=1.0)
+    run_grid(specs, store, backend="process", resume=True, workers=2)
+    results = store.results()
+    for task in tasks:
+        heron, llamar = results[task, "heron"], results[task, "llamar"]
+        assert summarize(heron)["SR"] >= summarize(llamar)["SR"], task
+        assert summarize(heron)["TI"] < summarize(llamar)["TI"], task
