@@ -39,9 +39,10 @@ def test_robot_calibration_scales_each_robot_verb_by_its_timed_run(fp1):
     graph = load_graph(ROOT / "examples" / "salad_graph.json")
     team = default_team()
     base = PhysicsEstimator()
-    plain = {t.id: t.duration for t in base.estimate(graph, fp1, team).problem.tasks}
+    planned = base.estimate(graph, fp1, team)
+    plain = {t.id: t.duration for t in planned.problem.tasks}
     measured = {"pickup": 9.0, "put_in": 6.0}
-    factors = calibrate_robots(graph, fp1, team, base, lambda task, robot: measured.get(graph.get(task).verb))
+    factors = calibrate_robots(planned, graph, team, lambda task, robot: measured.get(graph.get(task).verb))
     first = {}
     for t in graph.tasks:
         if "robot" in plain[t.id]:

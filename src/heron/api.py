@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
 from heron.agents import Team, default_team, load_team
-from heron.errors import GraphError
+from heron.data_tables import data_table
+from heron.errors import GraphError, HeronError, ProblemError
 from heron.estimate import Estimate, Estimator
 from heron.estimate.physics import PhysicsEstimator
 from heron.estimate.reference import CalibratedEstimator
 from heron.io import read_data_file
 from heron.model import Frozen
-from heron.problem import Problem, Schedule
+from heron.problem import Problem, RunningTask, Schedule
 from heron.scene import Scene, load_scene
 from heron.schedule import solve
-from heron.tasks import GoalSpec, TaskGraph
+from heron.tasks import GoalSpec, SubTask, TaskGraph
 
 
 class Plan(Frozen):
@@ -82,10 +85,6 @@ def plan_graph(
 
 def _human_running(problem: Problem, graph: TaskGraph, task_name: str) -> Problem:
     """Mark the human's current action as running (it has just begun)."""
-    from heron.errors import ProblemError
-    from heron.problem import RunningTask
-    from heron.tasks import SubTask
-
     tid = SubTask.parse(task_name).id
     if tid not in graph.ids():
         raise ProblemError(
@@ -163,9 +162,6 @@ def plan(
 
 def benchmark_task(name: str) -> dict:
     """One of the paper's benchmark tasks from `data/benchmarks/paper.yaml`."""
-    from heron.data_tables import data_table
-    from heron.errors import HeronError
-
     tasks = data_table("benchmarks/paper.yaml")["tasks"]
     if name not in tasks:
         raise HeronError(f"unknown benchmark task {name!r}; known: {', '.join(tasks)}")
@@ -245,8 +241,6 @@ def simulate(
 
 def replay(log: str | Path):
     """Rebuild a session from its event log by feeding it the same events; returns (session, logged)."""
-    import json
-
     from heron.session import INPUT_EVENTS, Session, SessionConfig, feed
 
     lines = [json.loads(line) for line in Path(log).read_text(encoding="utf-8").splitlines() if line.strip()]
@@ -280,8 +274,6 @@ def export_ai2thor(goal: str, scene: Scene | str = "FloorPlan1") -> dict:
     Each agent gets an `agentId` (multi-agent AI2-THOR); moving is a `TeleportFull`
     to the reachable grid point next to the object, facing it.
     """
-    import math
-
     from heron.estimate.navigation import NavGrid
     from heron.grounding import choose_instance, default_work_area
     from heron.world import ai2thor_actions

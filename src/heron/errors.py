@@ -6,6 +6,8 @@ print it as one line instead of a traceback.
 
 from __future__ import annotations
 
+import difflib
+
 
 class HeronError(Exception):
     """Base class of every error HERON raises on purpose."""
@@ -45,8 +47,6 @@ class InputFileError(HeronError):
 
 def closest_names(name: str, choices: list[str] | tuple[str, ...], limit: int = 8) -> str:
     """Format a short 'did you mean' list for error messages."""
-    import difflib
-
     close = difflib.get_close_matches(name, list(choices), n=3, cutoff=0.6)
     shown = close + [c for c in sorted(choices) if c not in close]
     text = ", ".join(shown[:limit])

@@ -46,10 +46,11 @@ def human_rate(samples: list[float], noise: float, prior: HumanParams | None = N
     """A human's speed multiplier from observed actual / planned ratios.
 
     The posterior mean on the log scale under the human model's own prior on kappa
-    (log-normal around `mu` with spread `sigma`), each observation off by `noise`
-    (estimates of single verbs are often 25 % out, so one task says little), clipped
-    to the prior's range [m_min, m_max]. The plain mean of ratios let one badly
-    estimated verb (a 2 s estimate for a 5 s drawer) make the person 2.5x slower.
+    (log-normal around `mu` with spread `sigma / mu`), each report off by `noise` on
+    the log scale, clipped to the prior's range [m_min, m_max]. Reports are noisy
+    because the estimate of a single verb can be far off: the plain mean of ratios let
+    one drawer planned at 2 s and done in 5.3 s make the person 2.5x slower. The
+    default `rate_noise` 0.25 is a judgement, checked only by the benchmark's TI.
     """
     p = prior or HumanParams()
     sigma = p.sigma / p.mu

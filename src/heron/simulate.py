@@ -111,12 +111,11 @@ def simulate(
         graph = RecipeDecomposer().decompose(
             goal_change_utterance(graph.goal.dish), scene, current=graph.goal
         )
+    truth = GroundTruth(graph=graph, scene=scene, team=team)
     if method.calibrate_robots:
-        probe = GroundTruth(graph=graph, scene=scene, team=team)
-        factors = calibrate_robots(graph, scene, team, estimator, probe.duration)
-        estimator = CalibratedEstimator(estimator, factors)
+        planned = estimator.estimate(graph, scene, team)
+        estimator = CalibratedEstimator(estimator, calibrate_robots(planned, graph, team, truth.duration))
     session = Session(scene=scene, team=team, graph=graph, config=config, estimator=estimator)
-    truth = GroundTruth(graph=session.graph, scene=scene, team=team)
     env = simpy.Environment()
     state = {"changed": env.event(), "waiting": 0, "graph_ids": tuple(session.graph.ids())}
     horizon = MAX_TIME_FACTOR * max(session.schedule.makespan or 60.0, 60.0)

@@ -97,28 +97,27 @@ class CalibratedEstimator:
 
 
 def calibrate_robots(
+    planned: Estimate,
     graph: TaskGraph,
-    scene: Scene,
     team: Team,
-    base: Estimator,
     measure: Callable[[str, str], float | None],
 ) -> dict[tuple[str, str], float]:
-    """Per robot and verb: measured / estimated seconds of the verb's first task in `graph`.
+    """Per robot and verb: measured / planned seconds of the verb's first task in `graph`.
 
-    `measure(task, robot)` times one execution of the task's manipulation (travel not
-    included) on the robot: in simulation the ground truth, on hardware a timed run
-    before the session. One run per verb, as one calibrates a robot before working with
-    it; the human is not calibrated.
+    `planned` is the uncalibrated estimate of `graph`. `measure(task, robot)` times one
+    execution of the task's manipulation (travel not included) on the robot: in
+    simulation the ground truth, on hardware a timed run before the session. One run
+    per verb, as one calibrates a robot before working with it; the human is not
+    calibrated.
     """
-    est = base.estimate(graph, scene, team)
     factors: dict[tuple[str, str], float] = {}
     for robot in (a.id for a in team.agents if a.kind == "robot"):
-        for ptask in est.problem.tasks:
+        for ptask in planned.problem.tasks:
             verb = graph.get(ptask.id).verb
-            planned = ptask.duration.get(robot)
-            if (robot, verb) in factors or not planned:
+            seconds = ptask.duration.get(robot)
+            if (robot, verb) in factors or not seconds:
                 continue
             measured = measure(ptask.id, robot)
             if measured is not None:
-                factors[robot, verb] = measured / planned
+                factors[robot, verb] = measured / seconds
     return factors

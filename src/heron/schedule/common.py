@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from typing import Literal
 
 import networkx as nx
@@ -22,13 +23,16 @@ def infeasibility_reason(problem: Problem) -> str | None:
     return None
 
 
+def span_of(problem: Problem, entries: list[Entry]) -> float:
+    """The makespan of a list of entries (the problem's `now` if there are none)."""
+    return max([problem.now, *(e.end for e in entries)])
+
+
 def feasible(
     problem: Problem, entries: list[Entry], solver: str, t0: float, reason: str | None = None
 ) -> Schedule:
     """A FEASIBLE schedule from a heuristic's entries, with the lower bound and the time since `t0`."""
-    import time
-
-    makespan = max([problem.now, *(e.end for e in entries)])
+    makespan = span_of(problem, entries)
     return Schedule(
         status="FEASIBLE",
         makespan=round(makespan, 3),

@@ -31,6 +31,7 @@ from heron.schedule.common import (
     infeasible,
     lower_bound,
     sequence_travel,
+    span_of,
 )
 from heron.schedule.greedy import best_greedy
 from heron.schedule.search import search_assignment
@@ -70,7 +71,7 @@ class CpSatScheduler:
             return infeasible(problem, self.name, reason)
         open_tasks = problem.open_tasks()
         # Small models prove optimality fast: their LP bound is computed only if CP-SAT proves nothing.
-        small = len(problem.open_tasks()) <= SMALL_TASKS
+        small = len(open_tasks) <= SMALL_TASKS
         lb = lower_bound(problem, lp=False)
         preference = None
         if not small:  # large: the LP bound, and its assignment to guide the greedy hint
@@ -93,7 +94,7 @@ class CpSatScheduler:
                 seed=self.seed,
                 preference=preference,
             )
-            greedy = min(greedy, searched, key=lambda es: max(e.end for e in es))
+            greedy = min(greedy, searched, key=lambda es: span_of(problem, es))
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else greedy
         secondary = self.balance_weight > 0 or self.switch_weight > 0
         workers = 1 if small else self.workers
@@ -132,7 +133,7 @@ class CpSatScheduler:
                 entries = model.entries(solver2)
         entries = sequence_travel(problem, entries)
         bound = max(bound_ms / MS, lb if proven or not small else lower_bound(problem))
-        makespan = max([problem.now, *(e.end for e in entries)])  # the refinement may end earlier
+        makespan = span_of(problem, entries)  # the refinement may end earlier
         return Schedule(
             status="OPTIMAL" if proven else "FEASIBLE",
             makespan=makespan,
@@ -315,8 +316,9 @@ class _Model:
         """Imbalance between human and robot busy time and switches along dependencies.
 
         Both count in whole seconds (a switch weighs as one second of imbalance): proving
-        the optimum of a millisecond imbalance took CP-SAT 40x longer on 5-agent models
-        for differences nobody notices. Returns the weighted terms and their largest sum.
+        the optimum of a millisecond imbalance took CP-SAT ~25x longer on 5-agent models
+        (random 10 tasks x 5 agents: 180 ms -> 8 ms). Returns the weighted terms and
+        their largest sum.
         """
         m, p = self.model, self.problem
         if not balance_weight and not switch_weight:

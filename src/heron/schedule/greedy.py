@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import networkx as nx
 
 from heron.problem import Entry, Problem, Schedule
-from heron.schedule.common import feasible, infeasibility_reason, infeasible
+from heron.schedule.common import feasible, infeasibility_reason, infeasible, span_of
 
 
 @dataclass
@@ -118,4 +118,4 @@ def best_greedy(problem: Problem, preference: dict[tuple[str, str], float] | Non
     candidates = [greedy_entries(problem)]
     if preference:
         candidates += [greedy_entries(problem, preference=preference, slack=k) for k in (0.25, 0.5, 1.0, 2.0)]
-    return min(candidates, key=lambda es: max((e.end for e in es), default=0.0))
+    return min(candidates, key=lambda es: span_of(problem, es))

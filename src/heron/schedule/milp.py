@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import highspy
 
 from heron.problem import Entry, Problem, Schedule
-from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, retime
+from heron.schedule.common import infeasibility_reason, infeasible, lower_bound, retime, span_of
 
 
 def _quiet_highs() -> highspy.Highs:
@@ -124,7 +124,7 @@ class MilpScheduler:
             agent = max((a for a in ready if (tid, a) in x), key=lambda a: h.val(x[tid, a]))
             chosen.append(Entry(task=tid, agent=agent, start=h.val(s[tid]), end=h.val(c[tid])))
         entries = retime(problem, chosen)
-        makespan = max([problem.now, *(e.end for e in entries)])
+        makespan = span_of(problem, entries)
         proven = status == highspy.HighsModelStatus.kOptimal and not any(problem.has_travel(a) for a in ready)
         lb = lower_bound(problem)
         return Schedule(

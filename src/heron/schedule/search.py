@@ -18,7 +18,7 @@ import networkx as nx
 import numpy as np
 
 from heron.problem import Entry, Problem
-from heron.schedule.common import assignment_lp
+from heron.schedule.common import assignment_lp, span_of
 
 #: LP variants whose rounded assignments seed the search: (phases, prefix order).
 STARTS: tuple[tuple[int, str], ...] = ((1, "head"), (5, "head"), (10, "head"), (10, "tail"), (20, "tail"))
@@ -95,10 +95,6 @@ def dispatch(problem: Problem, agent_of: dict[str, str]) -> list[Entry]:
     return entries
 
 
-def _span(problem: Problem, entries: list[Entry]) -> float:
-    return max([problem.now, *(e.end for e in entries)])
-
-
 def search_assignment(
     problem: Problem,
     seconds: float | None,
@@ -127,8 +123,8 @@ def search_assignment(
             x = assignment_lp(problem, phases=phases, by=by)[1]  # type: ignore[arg-type]
         agent_of = {t: max(opts, key=lambda a, t=t: x.get((t, a), 0.0)) for t, opts in options.items()}
         entries = dispatch(problem, agent_of)
-        if best is None or _span(problem, entries) < best[0]:
-            best = (_span(problem, entries), agent_of, entries)
+        if best is None or span_of(problem, entries) < best[0]:
+            best = (span_of(problem, entries), agent_of, entries)
     assert best is not None
     span, agent_of, entries = best
     movable = [t for t, opts in options.items() if len(opts) > 1]
@@ -148,6 +144,7 @@ def search_assignment(
         others = [a for a in options[tid] if a != agent_of[tid]]
         candidate = {**agent_of, tid: others[int(rng.integers(len(others)))]}
         tried = dispatch(problem, candidate)
-        if _span(problem, tried) <= span:
-            span, agent_of, entries = _span(problem, tried), candidate, tried
+        tried_span = span_of(problem, tried)
+        if tried_span <= span:
+            span, agent_of, entries = tried_span, candidate, tried
     return entries
