@@ -86,6 +86,16 @@ def test_design_file_format_example_loads(tmp_path):
             '{"agents": [{"id": "h", "kind": "human"}], "tasks": [{"id": "a", "duration": {"h": -1}}]}',
             "negative",
         ),
+        (
+            '{"agents": [{"id": "h", "kind": "human"}, {"id": "h", "kind": "robot"}], "tasks": []}',
+            "agent id 'h' appears twice",
+        ),
+        (
+            '{"agents": [{"id": "h", "kind": "human"}], "tasks": [{"id": "a", "duration": {"h": 1}}, '
+            '{"id": "b", "duration": {"h": 1}}], "running": [{"task": "a", "agent": "h", "remaining": 1}, '
+            '{"task": "b", "agent": "h", "remaining": 1}]}',
+            "agent 'h' has two running tasks",
+        ),
     ],
 )
 def test_bad_problem_files_name_the_problem(tmp_path, text, fragment):

@@ -99,4 +99,5 @@ def test_200_tasks_5_agents_within_5_percent_of_the_bound():
 @pytest.mark.parametrize("seed", [1, 2])
 def test_large_problems_beat_the_list_schedule(seed):
     p = random_problem(120, 2, 3, seed=seed)
-    assert solve(p, "cpsat", time_limit=2.0).makespan < solve(p, "greedy").makespan
+    searched = CpSatScheduler(deterministic=True).solve(p, time_limit=0.5)  # the same on any machine
+    assert searched.makespan < solve(p, "greedy").makespan

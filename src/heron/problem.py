@@ -100,8 +100,8 @@ class Problem(Frozen):
     @model_validator(mode="after")
     def _consistent(self) -> Problem:
         agent_ids = [a.id for a in self.agents]
-        if len(set(agent_ids)) != len(agent_ids):
-            raise ValueError("agent ids must be unique")
+        if (dup_agent := first_duplicate(agent_ids)) is not None:
+            raise ValueError(f"agent id {dup_agent!r} appears twice; give each agent its own id")
         task_ids = [t.id for t in self.tasks]
         seen = set(task_ids)
         if (dup := first_duplicate(task_ids)) is not None:
@@ -125,7 +125,9 @@ class Problem(Frozen):
             raise ValueError("dependencies form a cycle: " + " -> ".join([*cycle, cycle[0]]))
         for key in (*self.travel, *self.available_from):
             if key not in agent_ids:
-                raise ValueError(f"unknown agent {key!r} in travel/available_from")
+                raise ValueError(
+                    f"unknown agent {key!r} in travel/available_from; agents: {', '.join(agent_ids)}"
+                )
         for tid in self.done:
             if tid not in seen:
                 raise ValueError(f"done task {tid!r} is not a task of the problem")
@@ -141,8 +143,8 @@ class Problem(Frozen):
             for a, b in self.deps:
                 if b == run.task and a not in done:
                     raise ValueError(f"task {run.task!r} is running before its predecessor {a!r} is done")
-        if len({r.agent for r in self.running}) != len(self.running):
-            raise ValueError("an agent can run only one task at a time")
+        if (busy := first_duplicate([r.agent for r in self.running])) is not None:
+            raise ValueError(f"agent {busy!r} has two running tasks; an agent runs one task at a time")
         return self
 
     @cached_property
