@@ -9,6 +9,7 @@ from heron.problem import Problem, Schedule, schedule_violations
 from heron.schedule import solve
 from heron.schedule.common import assignment_lp, lower_bound
 from heron.schedule.cpsat import CpSatScheduler
+from heron.schedule.greedy import best_greedy, randomized_greedy
 from heron.schedule.search import dispatch, search_assignment
 from tests.scenarios import HR
 
@@ -101,3 +102,16 @@ def test_large_problems_beat_the_list_schedule(seed):
     p = random_problem(120, 2, 3, seed=seed)
     searched = CpSatScheduler(deterministic=True).solve(p, time_limit=0.5)  # the same on any machine
     assert searched.makespan < solve(p, "greedy").makespan
+
+
+def test_randomized_list_schedules_are_reproducible_valid_and_beat_the_guided_ones_at_10_agents():
+    p = random_problem(100, 4, 6, seed=110)  # the benchmark's 100 x 10 instance
+    _, x = assignment_lp(p)
+    first = randomized_greedy(p, x, seed=3, rounds=6)
+    assert first == randomized_greedy(p, x, seed=3, rounds=6)
+    assert schedule_violations(p, as_schedule(first)) == []
+    assert max(e.end for e in first) < max(e.end for e in best_greedy(p, x))
+    # the scheduler keeps the shorter of them (deterministic budget: the same on any machine)
+    s = CpSatScheduler(deterministic=True).solve(p, time_limit=0.5)
+    assert schedule_violations(p, s) == []
+    assert s.makespan <= max(e.end for e in best_greedy(p, x)) + 1e-9

@@ -37,7 +37,7 @@ from heron.schedule.common import (
     sequence_travel,
     span_of,
 )
-from heron.schedule.greedy import best_greedy, greedy_entries
+from heron.schedule.greedy import best_greedy, greedy_entries, randomized_greedy
 from heron.schedule.ortools_cp import cp_model
 from heron.schedule.search import search_assignment
 from heron.schedule.stability import refine_for_stability
@@ -53,6 +53,11 @@ SMALL_TASKS = 40
 #: and the assignment search's 40 % did not (2 shared cores, load 12-18, 2026).
 MEDIUM_TASKS = 100
 MEDIUM_SEARCH_SHARE = 0.1
+#: Share of the time left for randomized list schedules (`randomized_greedy`) on medium
+#: models (100 x 10 at 2 s: 246.03 -> 237.68, 2026); and rounds of them per second times
+#: tasks (deterministic mode).
+RANDOM_SHARE = 0.3
+GREEDY_ROUNDS_PER_TASK_SECOND = 3000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
 #: Share of the time left for the assignment LP on large models (its bound, the guided
@@ -86,6 +91,8 @@ class CpSatScheduler:
     secondary_share: float = 0.3
     #: Share of the time limit for the assignment search on large models (above SMALL_TASKS).
     search_share: float = 0.4
+    #: Share of the time left for randomized list schedules on large models.
+    random_share: float = RANDOM_SHARE
     #: Bound the search by CP-SAT's deterministic time instead of the clock, so the same
     #: problem always gives the same schedule, however loaded the machine (the wall clock
     #: then only guards against a hang, at `guard` x the limit + 5 s; a schedule cut by it
@@ -138,6 +145,7 @@ class CpSatScheduler:
         if det or 0.15 * clock.left() > 2.5 * one:  # the plain one again, then guided ones
             guided = best_greedy(problem, preference, None if det else Clock(0.15 * clock.left()))
             best = min(best, guided, key=lambda es: span_of(problem, es))
+        best = self._randomized(problem, preference, time_limit, clock, (best, one))
         seconds = None if det else clock.left() * self._search_share(problem)
         if seconds is not None and seconds < 1.5 * one:
             return lb, best
@@ -150,6 +158,29 @@ class CpSatScheduler:
             lp_cost=lp_cost,
         )
         return lb, min(best, searched, key=lambda es: span_of(problem, es))
+
+    def _randomized(
+        self,
+        problem: Problem,
+        preference: dict[tuple[str, str], float],
+        time_limit: float,
+        clock: Clock,
+        plain: tuple[list[Entry], float],
+    ) -> list[Entry]:
+        """The best of `plain`'s schedule and randomized list schedules (medium models),
+        within their share of the time left if a round of them (about 4 list schedules)
+        fits in it, or a number of rounds (deterministic mode)."""
+        best, one = plain
+        tasks = len(problem.open_tasks())
+        share = self._random_share(tasks)
+        if not share or (not self.deterministic and share * clock.left() <= 6 * one):
+            return best
+        if self.deterministic:
+            rounds = max(1, int(time_limit * share * GREEDY_ROUNDS_PER_TASK_SECOND / tasks))
+            randomized = randomized_greedy(problem, preference, self.seed, rounds=rounds)
+        else:
+            randomized = randomized_greedy(problem, preference, self.seed, Clock(share * clock.left()))
+        return min(best, randomized, key=lambda es: span_of(problem, es))
 
     def _solve_model(
         self,
@@ -269,6 +300,11 @@ class CpSatScheduler:
 
     def _search_share(self, problem: Problem) -> float:
         return self._search_share_of(len(problem.open_tasks()))
+
+    def _random_share(self, tasks: int) -> float:
+        """Medium models only: above MEDIUM_TASKS the assignment search does better with
+        that time (200 x 5 at 2 s: 3.2 % gap without, 3.6 % with 30 %, 2026)."""
+        return self.random_share if tasks <= MEDIUM_TASKS else 0.0
 
     def _search_share_of(self, tasks: int) -> float:
         """Medium models (up to MEDIUM_TASKS) leave most of the time to CP-SAT."""
