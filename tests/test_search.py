@@ -107,8 +107,8 @@ def test_large_problems_beat_the_list_schedule(seed):
 def test_randomized_list_schedules_are_reproducible_valid_and_beat_the_guided_ones_at_10_agents():
     p = random_problem(100, 4, 6, seed=110)  # the benchmark's 100 x 10 instance
     _, x = assignment_lp(p)
-    first = randomized_greedy(p, x, seed=3, rounds=6)
-    assert first == randomized_greedy(p, x, seed=3, rounds=6)
+    first = randomized_greedy(p, x, seed=3, runs=40)
+    assert first == randomized_greedy(p, x, seed=3, runs=40)
     assert schedule_violations(p, as_schedule(first)) == []
     assert max(e.end for e in first) < max(e.end for e in best_greedy(p, x))
     # the scheduler keeps the shorter of them (deterministic budget: the same on any machine)

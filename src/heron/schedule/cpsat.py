@@ -54,10 +54,10 @@ SMALL_TASKS = 40
 MEDIUM_TASKS = 100
 MEDIUM_SEARCH_SHARE = 0.1
 #: Share of the time left for randomized list schedules (`randomized_greedy`) on medium
-#: models (100 x 10 at 2 s: 246.03 -> 237.68, 2026); and rounds of them per second times
-#: tasks (deterministic mode).
-RANDOM_SHARE = 0.3
-GREEDY_ROUNDS_PER_TASK_SECOND = 3000
+#: models; and list schedules per second times tasks (deterministic mode; 100 tasks: about
+#: 2.5 ms each on an idle core, 2026).
+RANDOM_SHARE = 0.5
+GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
 #: Share of the time left for the assignment LP on large models (its bound, the guided
@@ -169,15 +169,15 @@ class CpSatScheduler:
     ) -> list[Entry]:
         """The best of `plain`'s schedule and randomized list schedules (medium models),
         within their share of the time left if a round of them (about 4 list schedules)
-        fits in it, or a number of rounds (deterministic mode)."""
+        fits in it, or a number of them (deterministic mode)."""
         best, one = plain
         tasks = len(problem.open_tasks())
         share = self._random_share(tasks)
         if not share or (not self.deterministic and share * clock.left() <= 6 * one):
             return best
         if self.deterministic:
-            rounds = max(1, int(time_limit * share * GREEDY_ROUNDS_PER_TASK_SECOND / tasks))
-            randomized = randomized_greedy(problem, preference, self.seed, rounds=rounds)
+            runs = max(1, int(time_limit * share * GREEDY_RUNS_PER_TASK_SECOND / tasks))
+            randomized = randomized_greedy(problem, preference, self.seed, runs=runs)
         else:
             randomized = randomized_greedy(problem, preference, self.seed, Clock(share * clock.left()))
         return min(best, randomized, key=lambda es: span_of(problem, es))

@@ -9,7 +9,9 @@ the capable agent that is free first.
 from __future__ import annotations
 
 import heapq
+import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import networkx as nx
@@ -43,23 +45,21 @@ def greedy_entries(
     fifo: bool = False,
     preference: dict[tuple[str, str], float] | None = None,
     slack: float = 0.0,
-    noise: tuple[float, np.random.Generator] | None = None,
+    factors: Mapping[str, float] | None = None,
 ) -> list[Entry]:
     """The list schedule itself (shared with CP-SAT, which uses it as a hint and fallback).
 
     `preference[(task, agent)]` in [0, 1] (e.g. the LP relaxation's assignment) makes an
     agent look `slack x duration x (1 - preference)` seconds later than it is, so work
     the relaxation gives to slower agents is not all grabbed by the fastest ones.
-    `noise` (share, generator) stretches each task's chain length by a random factor in
-    [1, 1 + share): another priority order each run (`randomized_greedy`).
+    `factors[task]` stretches the task's chain length (its priority), for
+    `randomized_greedy`.
     """
     order = {t.id: i for i, t in enumerate(problem.open_tasks())}
     g = problem.open_graph()
     tail = _chain_tails(problem, g)
-    if noise is not None:
-        share, rng = noise
-        factors = 1.0 + share * rng.random(len(tail))
-        tail = {t: v * float(f) for (t, v), f in zip(tail.items(), factors, strict=True)}
+    if factors is not None:
+        tail = {t: v * factors.get(t, 1.0) for t, v in tail.items()}
     free = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
     where: dict[str, str | None] = dict.fromkeys(free)
     finish: dict[str, float] = {}
@@ -157,8 +157,11 @@ def best_greedy(
     return min(candidates, key=lambda es: span_of(problem, es))
 
 
-#: Randomized list schedules: the chain-length noise, and the slacks of each round.
+#: Randomized list schedules: the chain-length noise of the first ones; then the share
+#: of tasks whose priority each step of the climb changes, and by how much (log-normal).
 NOISE = 0.2
+CLIMB_SHARE = 0.03
+CLIMB_SIGMA = 0.3
 ROUND_SLACKS = (0.0, 0.25, 0.5, 1.0)
 
 
@@ -167,25 +170,46 @@ def randomized_greedy(
     preference: dict[tuple[str, str], float] | None,
     seed: int,
     clock: Clock | None = None,
-    rounds: int | None = None,
+    runs: int | None = None,
 ) -> list[Entry]:
-    """The shortest of list schedules whose priorities are randomly perturbed (NOISE):
-    rounds of one per slack of ROUND_SLACKS (only 0 without `preference`), while `clock`
-    leaves time for another round, or `rounds` of them (deterministic). At 10 agents these
-    beat the assignment search (100 tasks: 246 -> 238-245 in 1 s, 2026)."""
+    """The shortest list schedule found by perturbing priorities (chain lengths x factors).
+
+    First one run per slack of ROUND_SLACKS (only 0 without `preference`), factors
+    uniform in [1, 1 + NOISE); then a climb from the best: change the factors of a share
+    CLIMB_SHARE of the tasks, keep the change if the makespan does not grow. Runs while
+    `clock` leaves time for another, or `runs` of them (deterministic). At 10 agents this
+    beats the assignment search, which moves one task at a time (100 tasks: 246 ->
+    231-243 in 1.2 s at load 8, 2026).
+    """
     rng = np.random.default_rng(seed)
-    if clock is None and rounds is None:
-        rounds = 1
-    slacks = ROUND_SLACKS if preference else (0.0,)
-    best: list[Entry] | None = None
+    ids = [t.id for t in problem.open_tasks()]
+    budget = runs if runs is not None else (None if clock is not None else 1)
     done, t0 = 0, time.perf_counter()
-    while rounds is None or done < rounds:
-        if clock is not None and done and clock.left() <= 1.5 * (time.perf_counter() - t0) / done:
+
+    def more() -> bool:
+        if budget is not None:
+            return done < budget
+        return not done or clock is None or clock.left() > 1.5 * (time.perf_counter() - t0) / done
+
+    best: tuple[float, dict[str, float], float, list[Entry]] | None = None
+    for slack in ROUND_SLACKS if preference else (0.0,):
+        if not more():
             break
-        for slack in slacks:
-            entries = greedy_entries(problem, preference=preference, slack=slack, noise=(NOISE, rng))
-            if best is None or span_of(problem, entries) < span_of(problem, best):
-                best = entries
+        factors = dict(zip(ids, (1.0 + NOISE * rng.random(len(ids))).tolist(), strict=True))
+        entries = greedy_entries(problem, preference=preference, slack=slack, factors=factors)
         done += 1
+        if best is None or span_of(problem, entries) < best[0]:
+            best = (span_of(problem, entries), factors, slack, entries)
     assert best is not None
-    return best
+    changed = max(1, round(CLIMB_SHARE * len(ids)))
+    while more():
+        span, factors, slack, _ = best
+        trial = dict(factors)
+        picks = rng.choice(len(ids), size=min(changed, len(ids)), replace=False)
+        for j, z in zip(picks.tolist(), rng.standard_normal(len(picks)).tolist(), strict=True):
+            trial[ids[j]] *= math.exp(CLIMB_SIGMA * z)
+        entries = greedy_entries(problem, preference=preference, slack=slack, factors=trial)
+        done += 1
+        if span_of(problem, entries) <= span:
+            best = (span_of(problem, entries), trial, slack, entries)
+    return best[3]
