@@ -33,10 +33,10 @@ def loaded(*args: str) -> tuple[int, set[str], str]:
     return report["code"], set(report["modules"]), proc.stdout
 
 
-def test_help_loads_no_solver_and_no_rich_markdown():
+def test_help_loads_no_solver_no_rich_and_no_pydantic():
     code, modules, out = loaded("--help")
     assert code == 0 and "solve" in out and "Usage: heron" in out
-    for heavy in ("ortools", "scipy", "numpy", "networkx", "rich.markdown", "yaml", "heron.session"):
+    for heavy in ("ortools", "scipy", "numpy", "networkx", "rich", "pydantic", "yaml", "heron.session"):
         assert heavy not in modules, f"heron --help imported {heavy}"
 
 

@@ -14,9 +14,6 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Annotated, NoReturn
 
 import typer
-from pydantic import ValidationError
-from rich.console import Console
-from rich.table import Table
 
 from heron.errors import HeronError, OutputPathError
 from heron.io import check_output_path, format_validation_error, printable, probe_folder, write_atomic
@@ -71,6 +68,8 @@ class _Out:
     """Console on the current stdout; wide when it is not a terminal, so ids are never cut."""
 
     def __getattr__(self, name: str):
+        from rich.console import Console  # not at import: `heron --help` needs no rich
+
         width = None if sys.stdout.isatty() else 200
         return getattr(Console(highlight=False, soft_wrap=True, width=width), name)
 
@@ -131,6 +130,8 @@ def _print_schedule(schedule: Schedule, problem: Problem, as_json: bool, extra: 
 
 
 def _explain(est: Estimate) -> None:
+    from rich.table import Table
+
     table = Table(title="Why each task may go to each agent", show_lines=False)
     for col in ("task", "agent", "can?", "seconds", "why / where the time comes from"):
         table.add_column(col)
@@ -448,6 +449,7 @@ def bench(
 @contextlib.contextmanager
 def _progress_bar(what: str, total: int) -> Iterator[Callable[[int, int], None]]:
     """A progress bar on stderr; yields the `progress(done, total)` callback that moves it."""
+    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn())
@@ -558,6 +560,8 @@ def calibration_show(store: StoreOpt = DEFAULT_STORE) -> None:
         out.print(f"{store}: no calibration yet (empty store); it fills as sessions run", markup=False)
         return
     rows = CalibrationStore(store).rows()
+    from rich.table import Table
+
     table = Table(title=f"Calibration {store}: factor = exp(mean) x the physics estimate")
     for col in ("profile", "verb", "kind", "factor", "sd (log)", "observations", "sessions"):
         table.add_column(col)
@@ -648,6 +652,8 @@ def scenes(ctx: typer.Context) -> None:
     """List the bundled kitchens."""
     if ctx.invoked_subcommand is not None:
         return
+    from rich.table import Table
+
     from heron.scene import bundled_scene_names, load_scene
 
     table = Table(title="Bundled AI2-THOR kitchens")
@@ -665,6 +671,8 @@ def scenes_show(name: Annotated[str, typer.Argument(help="scene name or path")])
     from heron.scene import load_scene
 
     s = load_scene(name)
+    from rich.table import Table
+
     table = Table(title=f"{s.name}: {len(s.objects)} objects")
     for col in ("type", "id", "x", "y", "z", "flags", "in"):
         table.add_column(col)
@@ -728,8 +736,6 @@ def main(argv: list[str] | None = None) -> None:
         code = app(args=argv, prog_name="heron", standalone_mode=False)
     except HeronError as exc:
         _fail(str(exc))
-    except ValidationError as exc:
-        _fail(format_validation_error(exc, "invalid input"))
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
     except (typer.Abort, KeyboardInterrupt):
@@ -740,6 +746,12 @@ def main(argv: list[str] | None = None) -> None:
         _fail(_usage_message(exc), 2 if exit_code in (1, 2) else exit_code)
     except OSError as exc:  # a file vanished or a disk filled between the checks and the write
         _fail(f"{exc.filename or 'file'}: {exc.strerror or exc}")
+    except ValueError as exc:  # pydantic's ValidationError; pydantic is not imported for --help
+        from pydantic import ValidationError
+
+        if not isinstance(exc, ValidationError):
+            raise
+        _fail(format_validation_error(exc, "invalid input"))
     if isinstance(code, int) and code:
         sys.exit(code)
 

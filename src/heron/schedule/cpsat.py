@@ -77,6 +77,16 @@ GUARD_REASON = (
 )
 
 
+#: Seconds CP-SAT may take to answer `stop_search` on a loaded machine, kept free before
+#: the deadline on models above SMALL_TASKS: a share of the limit, at most the cap (50 x 5
+#: at 2 s once took 2.23 s at load 7-8, 2026, with 22 ms kept).
+STOP_SHARE, STOP_CAP = 0.025, 0.05
+
+
+def stop_allowance(time_limit: float) -> float:
+    return min(STOP_CAP, STOP_SHARE * time_limit)
+
+
 def ms(seconds: float) -> int:
     return round(seconds * MS)
 
@@ -113,7 +123,9 @@ class CpSatScheduler:
         if not open_tasks:
             return Schedule(status="OPTIMAL", makespan=problem.now, lower_bound=problem.now, solver=self.name)
         small = len(open_tasks) <= SMALL_TASKS
-        reserve = finish_reserve(len(open_tasks))
+        reserve = finish_reserve(len(open_tasks)) + (
+            0.0 if small or self.deterministic else stop_allowance(time_limit)
+        )
         lb = lower_bound(problem, lp=False)
         began = clock.elapsed()
         best = greedy_entries(problem)  # a valid answer from the first milliseconds on
