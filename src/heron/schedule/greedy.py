@@ -162,6 +162,9 @@ def best_greedy(
 NOISE = 0.2
 CLIMB_SHARE = 0.03
 CLIMB_SIGMA = 0.3
+#: The climb stops once it has gone max(PATIENCE, runs until its last gain) runs without a
+#: shorter schedule (50 x 10: its last gain at run 32 of 400; 100 x 10 still gains at 250).
+PATIENCE = 50
 ROUND_SLACKS = (0.0, 0.25, 0.5, 1.0)
 
 
@@ -177,7 +180,8 @@ def randomized_greedy(
     First one run per slack of ROUND_SLACKS (only 0 without `preference`), factors
     uniform in [1, 1 + NOISE); then a climb from the best: change the factors of a share
     CLIMB_SHARE of the tasks, keep the change if the makespan does not grow. Runs while
-    `clock` leaves time for another, or `runs` of them (deterministic). At 10 agents this
+    `clock` leaves time for another, or `runs` of them (deterministic), and while it
+    still gains (PATIENCE), so that CP-SAT gets the time where it can prove the optimum. At 10 agents this
     beats the assignment search, which moves one task at a time (100 tasks: 246 ->
     231-243 in 1.2 s at load 8, 2026).
     """
@@ -202,7 +206,8 @@ def randomized_greedy(
             best = (span_of(problem, entries), factors, slack, entries)
     assert best is not None
     changed = max(1, round(CLIMB_SHARE * len(ids)))
-    while more():
+    gained = done  # runs when the makespan last went down: stop after as many again (>= PATIENCE)
+    while more() and done - gained <= max(PATIENCE, gained):
         span, factors, slack, _ = best
         trial = dict(factors)
         picks = rng.choice(len(ids), size=min(changed, len(ids)), replace=False)
@@ -211,5 +216,6 @@ def randomized_greedy(
         entries = greedy_entries(problem, preference=preference, slack=slack, factors=trial)
         done += 1
         if span_of(problem, entries) <= span:
+            gained = done if span_of(problem, entries) < span else gained
             best = (span_of(problem, entries), trial, slack, entries)
     return best[3]
