@@ -2,11 +2,15 @@
 
 Run: `.venv/bin/python benchmarks/bench_console.py [--sessions 50] [--speeds 10,50]`. For
 each speed it starts `heron serve` on a free loopback port, drives every session as a
-person would (start, done, one pause, one goal change), and prints one table: the latency
-from posting an event to receiving the re-planned schedule (the answer carries it) and of
-plain state reads GET /api/sessions/{id} (p50, p90, p99, max), with how many sessions
-finished. Targets (issue 13): event -> new schedule p99 <= 100 ms at speed 10, read p99
-<= 20 ms at both speeds. Requests are bounded in number and time; it stops by itself.
+person would (start, done, one pause, one goal change), and prints one table (p50, p90,
+p99, max) of, for each event that asks for a re-plan: posting it to the answer, whose
+schedule is the plan re-timed to the event ("event -> answer"), and posting it to the
+first state whose re-plan covers it, the solver's schedule, read by long polling
+GET /api/sessions/{id}?newer_than=VERSION until nothing is left to solve ("event ->
+solved re-plan"); and of plain state reads GET /api/sessions/{id}; with how many sessions
+finished and the re-plans of all sessions by trigger. Targets (issue 13): event -> new
+schedule p99 <= 100 ms at speed 10, read p99 <= 20 ms at both speeds. Requests are
+bounded in number and time; it stops by itself.
 
 `--restart [--events 10000]` instead prints the restart table (issue 11, target <= 1 s):
 one session with that many stored events rebuilt by full replay and from its latest
@@ -24,6 +28,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import Counter
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
@@ -37,9 +43,32 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-async def person(
-    client: httpx.AsyncClient, goal: str, replan_lat: list[float], read_lat: list[float], deadline: float
-) -> bool:
+@dataclass
+class Latencies:
+    """Seconds, per kind of request, over all sessions of one run."""
+
+    answer: list[float] = field(default_factory=list)
+    solved: list[float] = field(default_factory=list)
+    read: list[float] = field(default_factory=list)
+    unsolved: int = 0  # re-plans still not installed after SOLVE_WAIT
+    triggers: Counter = field(default_factory=Counter)
+
+
+#: Longest wait for a re-plan to be installed before it is counted as unsolved.
+SOLVE_WAIT = 60.0
+
+
+async def solved_after(client: httpx.AsyncClient, sid: str, st: dict, before: int, t0: float) -> float | None:
+    """Seconds from `t0` to the first state with a re-plan after `before` and none pending."""
+    while st["replanning"] or len(st["replans"]) <= before:
+        if time.perf_counter() - t0 > SOLVE_WAIT or st["finished"]:
+            return None
+        r = await client.get(f"/api/sessions/{sid}", params={"newer_than": st["version"]})
+        st = r.json()
+    return time.perf_counter() - t0
+
+
+async def person(client: httpx.AsyncClient, goal: str, lat: Latencies, deadline: float) -> bool:
     created = await client.post("/api/sessions", json={"goal": goal})
     if created.status_code != 201:
         raise SystemExit(f"POST /api/sessions answered {created.status_code}: {created.text[:300]}")
@@ -48,8 +77,9 @@ async def person(
     while time.time() < deadline:
         t0 = time.perf_counter()
         st = (await client.get(f"/api/sessions/{sid}")).json()
-        read_lat.append(time.perf_counter() - t0)
+        lat.read.append(time.perf_counter() - t0)
         if st["finished"]:
+            lat.triggers.update(t for r in st["replans"][1:] for t in r["trigger"].split("+"))
             return bool(st["results"]["success"])
         h = st["human"]
         event = None
@@ -71,24 +101,28 @@ async def person(
         t0 = time.perf_counter()
         r = await client.post(f"/api/sessions/{sid}/events", json=event)
         elapsed = time.perf_counter() - t0
-        if r.status_code == 200 and len(r.json()["replans"]) > before:
-            replan_lat.append(elapsed)  # the answer already carries the new schedule
-        elif r.status_code != 200:
+        if r.status_code != 200:
             await asyncio.sleep(0.1)
+            continue
+        answer = r.json()
+        if answer["replanning"] or len(answer["replans"]) > before:  # the event asked for a re-plan
+            lat.answer.append(elapsed)
+            solved = await solved_after(client, sid, answer, before, t0)
+            if solved is None:
+                lat.unsolved += 1
+            else:
+                lat.solved.append(solved)
     return False
 
 
-async def run(url: str, sessions: int, timeout: float) -> tuple[int, list[float], list[float]]:
-    replan_lat: list[float] = []
-    read_lat: list[float] = []
+async def run(url: str, sessions: int, timeout: float) -> tuple[int, Latencies]:
+    lat = Latencies()
     # uvicorn closes a connection idle for 5 s; httpx must not pick one that is closing
     limits = httpx.Limits(max_connections=sessions + 4, keepalive_expiry=2.0)
     async with httpx.AsyncClient(base_url=url, timeout=120, limits=limits) as client:
         deadline = time.time() + timeout
-        ok = await asyncio.gather(
-            *(person(client, "make a salad", replan_lat, read_lat, deadline) for _ in range(sessions))
-        )
-    return sum(ok), replan_lat, read_lat
+        ok = await asyncio.gather(*(person(client, "make a salad", lat, deadline) for _ in range(sessions)))
+    return sum(ok), lat
 
 
 def pct(values: list[float], q: float) -> float:
@@ -98,8 +132,8 @@ def pct(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=100, method="inclusive")[int(q) - 1]
 
 
-def measure(sessions: int, speed: float, timeout: float) -> tuple[int, list[float], list[float], float]:
-    """Serve at `speed`, drive `sessions` people at once; (finished, event, read latencies, wall)."""
+def measure(sessions: int, speed: float, timeout: float) -> tuple[int, Latencies, float]:
+    """Serve at `speed`, drive `sessions` people at once; (finished, latencies, wall seconds)."""
     port = free_port()
     db = Path(tempfile.mkdtemp()) / "load.db"
     cmd = [
@@ -126,11 +160,11 @@ def measure(sessions: int, speed: float, timeout: float) -> tuple[int, list[floa
                 time.sleep(0.2)
         t0 = time.time()
         try:
-            finished, replan, read = asyncio.run(run(url, sessions, timeout))
+            finished, lat = asyncio.run(run(url, sessions, timeout))
         except httpx.HTTPError as exc:
             log = (db.parent / "server.log").read_text(errors="replace")[-3000:]
             raise SystemExit(f"the load failed ({exc!r}); the server said:\n{log}") from None
-        return finished, replan, read, time.time() - t0
+        return finished, lat, time.time() - t0
     finally:
         stop(server)
         errors.close()
@@ -171,12 +205,22 @@ def main() -> None:
         "finished",
     ):
         table.add_column(col)
+    notes = []
     for speed in (float(v) for v in args.speeds.split(",")):
-        finished, replan, read, wall = measure(args.sessions, speed, args.timeout)
-        targets = ("<= 100 ms" if speed <= 10 else "-", "<= 20 ms")
-        for (name, values), target in zip(
-            (("event -> new schedule", replan), ("read state", read)), targets, strict=True
-        ):
+        load = os.getloadavg()[0]
+        finished, lat, wall = measure(args.sessions, speed, args.timeout)
+        new = "<= 100 ms" if speed <= 10 else "-"
+        rows = (
+            ("event -> answer (re-timed plan)", lat.answer, new),
+            ("event -> solved re-plan", lat.solved, new),
+            ("read state", lat.read, "<= 20 ms"),
+        )
+        notes.append(
+            f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
+            f"re-plans by trigger {dict(lat.triggers.most_common())}; "
+            f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}"
+        )
+        for name, values, target in rows:
             table.add_row(
                 f"{speed:g}x",
                 name,
@@ -187,6 +231,8 @@ def main() -> None:
                 f"{finished}/{args.sessions} in {wall:.0f} s",
             )
     Console(width=160).print(table)
+    for note in notes:
+        print(note)
 
 
 def restart_table(events: int) -> None:

@@ -84,6 +84,23 @@ def test_overrun_beyond_epsilon_triggers_a_performance_replan(fp1):
     assert starts(again) == starts(s)
 
 
+def test_a_task_that_stays_late_replans_at_doubling_overruns_not_every_tick(fp1):
+    """pickup_Tomato (planned 10 s) is still running at 70 s; the clock moves in 2.5 s steps
+    (a 0.25 s tick at speed 10). By hand: report when the overrun of the last report's plan
+    exceeds epsilon (1 s) and the overrun already reported: at 12.5 (2.5 > 1), 17.5
+    (5 > 2.5), 27.5 (10 > 7.5), 47.5 (20 > 17.5); the old rule (every overrun > epsilon)
+    reported on all 24 steps. The plan never lies before now in between."""
+    s = session(fp1)
+    reports = []
+    for step in range(1, 25):
+        t = 10.0 + 2.5 * step
+        reports += [e.t for e in s.advance(t) if isinstance(e, Progress)]
+        assert starts(s)["pickup_Lettuce"] >= t - 1e-6 and starts(s)["put_Tomato_in_Bowl"] >= t - 1e-6
+        assert s.schedule.entry("pickup_Tomato").end >= t - 1e-6
+    assert reports == [12.5, 17.5, 27.5, 47.5]
+    assert [r.trigger for r in s.replans] == ["initial"] + ["performance"] * 4
+
+
 def test_paused_person_next_task_waits_for_the_pause(fp1):
     s = session(fp1, replan_on=())
     s.finish("human", 10.0)

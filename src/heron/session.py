@@ -327,21 +327,32 @@ class Session:
 
         A running task past its planned end is reported as the verifier's xi1 report
         would: it takes at least as long as it has taken so far (a `Progress` event with
-        that lower bound, which updates the learned durations and re-plans once the
-        deviation exceeds epsilon, the simulator's threshold). Below the threshold the
-        task is extended to now and everything after it shifts (`_retime`). Returns the
-        input events this produced (a driver persists them; replay applies them).
+        that lower bound, which updates the learned durations and re-plans). The first
+        report comes once the overrun exceeds epsilon, the simulator's threshold; each
+        later one once the task has overrun its last report by more than epsilon and
+        by more than it had overrun at that report (`_overrun_due`), so a task that stays
+        late re-plans at overruns of about 1, 2, 4, 8 ... epsilon, not on every tick.
+        Between reports the task is extended to now and everything after it shifts
+        (`_retime`). Returns the input events this produced (a driver persists them;
+        replay applies them).
         """
         self.now = max(self.now, t)
         produced: list[Event] = []
         if self.config.retime and "performance" in self.config.replan_on and not self.finished():
             for agent, ex in sorted(self.running.items()):
-                if self.config.learn_online and self.now - (ex.start + ex.planned) > self.config.epsilon:
+                if self.config.learn_online and self._overrun_due(ex):
                     event = Progress(t=self.now, agent=agent, implied_total=round(self.now - ex.start, 3))
                     self.apply(event)
                     produced.append(event)
         self._retime()
         return produced
+
+    def _overrun_due(self, ex: Executed) -> bool:
+        """Whether `ex` has overrun its current plan by more than epsilon and by more than
+        the overrun already reported (its plan minus its estimate at the start, pauses out)."""
+        late = self.now - (ex.start + ex.planned)
+        reported = max(0.0, ex.planned - ex.paused - ex.estimate)
+        return late > max(self.config.epsilon, reported)
 
     def _handlers(self) -> dict[type, Callable[[Any], Any]]:
         return {

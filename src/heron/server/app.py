@@ -158,6 +158,7 @@ class Console:
             for live in list(self.sessions.values()):
                 live.tick()
                 live.snapshot_if_due()  # so a restart replays only the tail
+                await asyncio.sleep(0)  # requests are served between two sessions' ticks
             if time.monotonic() - last_archive >= min(5.0, max(0.05, self.archive_after / 4)):
                 last_archive = time.monotonic()
                 archive_finished(self.sessions, self.store, self.archive_after)
@@ -284,18 +285,26 @@ def _session_routes(app: FastAPI, console: Console) -> None:
         return live + [{"id": sid, "broken": why} for sid, why in console.broken.items()]
 
     @app.get("/api/sessions/{sid}")
-    async def state(sid: str) -> Response:
-        return Response(console.get(sid).snapshot(), media_type="application/json")
+    async def state(sid: str, newer_than: int | None = None) -> Response:
+        """The session's state; with `newer_than=VERSION`, once it is newer than that version
+        (at most 10 s later): long polling, for a client without server-sent events."""
+        live = console.get(sid)
+        if newer_than is not None:
+            await live.changed(newer_than, timeout=10.0)
+        return Response(live.snapshot(), media_type="application/json")
 
     @app.get("/api/sessions/{sid}/schedule")
     async def schedule(sid: str) -> dict:
         return console.get(sid).session.schedule.to_dict()
 
     @app.post("/api/sessions/{sid}/events")
-    async def event(sid: str, body: HumanEvent) -> dict:
+    async def event(sid: str, body: HumanEvent, wait: bool = False) -> Response:
+        """Apply the person's event; the answer is the state with the plan re-timed to it
+        (`replanning`: its re-plan is being solved and comes by the stream). `wait=true`:
+        answer once that re-plan is installed."""
         live = console.get(sid)
         try:
-            return await live.apply(event_data(body))
+            return Response(await live.apply(event_data(body), wait), media_type="application/json")
         except Rejected as exc:
             raise HTTPException(exc.status, str(exc)) from None
 

@@ -7,11 +7,14 @@ re-plans the task onto another agent, or stops with the reason). `SimulatedRobot
 just waits, sped up by `speed`; `heron serve --robot module:Class` plugs in another.
 
 Responsiveness: the Session runs with `deferred` re-plans. An event is applied on the
-event loop at once (the plan is re-timed to the clock), and the re-plan it asks for is
-solved in a worker process (`Solvers`, sized to the cores). Each session has at most one
-solve in flight; events that arrive meanwhile queue their re-plan, and a result solved
-for a state that a newer re-plan request has overtaken is dropped (newest state wins).
-Reads are answered from the last snapshot of the state, refreshed on every change.
+event loop at once (the plan is re-timed to the clock) and answered with that re-timed
+plan, which is consistent with the clock and the event; the re-plan it asks for is
+solved in a worker process (`Solvers`, sized to the cores, at a lower CPU priority than
+the server) and reaches the page by its stream (or `apply(wait=True)`). Each session has
+at most one solve in flight; events that arrive meanwhile queue their re-plan, and a
+result solved for a state that a newer re-plan request has overtaken is dropped (newest
+state wins). Reads are answered from the last snapshot of the state, serialised once per
+change; the server's tick keeps it consistent with the clock (no work per read).
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ from heron.server.store import EventStore
 from heron.session import Session, SessionConfig, solve_for
 
 MAX_UTTERANCE = 300
+#: How much lower the solver workers' CPU priority is than the server's (reads first).
+WORKER_NICENESS = 5
 LIVE_CONFIG = SessionConfig(
     time_limit=0.2, replan_on=("performance", "pause", "resume", "goal_change", "decline")
 )
@@ -68,6 +73,8 @@ def _worker_init(parent: int) -> None:
     inherits uvicorn's signal handlers, which would keep an orphan alive)."""
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):  # solves yield the CPU to the server's event loop
+        os.nice(WORKER_NICENESS)
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -285,14 +292,10 @@ class LiveSession:
         self._snapshot_now = self.session.now
 
     def snapshot(self) -> str:
-        """The state as JSON, re-timed to the clock first (cheap unless something moved).
-
-        While an event is being applied the session cannot be touched: the answer is then
-        the last snapshot, with the `now` it was consistent with.
-        """
-        t = self.clock()
-        now = t if self.tick(t) else self._snapshot_now
-        return f'{{"now": {json.dumps(round(now, 3))}, {self._snapshot[1:]}'
+        """The state as JSON with the `now` it is consistent with: the last change or tick
+        (the server ticks every session a few times a second; the page moves its "now" line
+        in between). No work beyond joining two strings, so reads never wait for anything."""
+        return f'{{"now": {json.dumps(round(self._snapshot_now, 3))}, {self._snapshot[1:]}'
 
     def state(self) -> dict:
         return json.loads(self.snapshot())
@@ -453,11 +456,10 @@ class LiveSession:
         elif event["type"] == "question_answered" and task not in s.questions:
             raise Rejected(409, f"no open question about {task!r}")
 
-    async def apply(self, event: dict) -> dict:
-        """Validate, persist (before acknowledging), then feed the session; returns the new state.
-
-        The answer carries the re-planned schedule when the event asked for a re-plan.
-        """
+    async def apply(self, event: dict, wait: bool = False) -> str:
+        """Validate, persist (before acknowledging), then feed the session; returns the new
+        state (JSON). Its schedule is the plan re-timed to the event (`replanning` says a
+        re-plan is being solved); `wait`: answer once that re-plan is installed instead."""
         async with self.lock:
             self._advance_locked()
             event = {**event, "t": self.clock()}
@@ -478,8 +480,9 @@ class LiveSession:
             await self._persist(typed)
             await self._feed(typed)
             gen = self.gen
-        await self._planned(gen)
-        return self.state()
+        if wait:
+            await self._planned(gen)
+        return self.snapshot()
 
     def _advance_locked(self) -> None:
         """`tick` for a holder of the lock: bring the plan to now before a new event."""
