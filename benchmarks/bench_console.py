@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
+import json
 import os
 import socket
 import statistics
@@ -43,6 +45,45 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+class Http:
+    """One person's keep-alive HTTP/1.1 connection, written on asyncio streams: a general
+    client (httpx's pool scans every connection per request) spent more CPU than the server
+    it measured, and its own queueing showed up as the server's latency."""
+
+    def __init__(self, host: str, port: int) -> None:
+        self.host, self.port = host, port
+        self.reader: asyncio.StreamReader | None = None
+        self.writer: asyncio.StreamWriter | None = None
+        self.used = 0.0
+
+    async def request(self, method: str, path: str, body: dict | None = None) -> tuple[int, dict]:
+        """(status, JSON answer); reconnects first when the server may have closed the
+        connection as idle (uvicorn: after 5 s), so a request is never sent twice."""
+        if self.writer is None or time.monotonic() - self.used > 3.0:
+            await self.close()
+            self.reader, self.writer = await asyncio.open_connection(self.host, self.port)
+        assert self.reader is not None and self.writer is not None
+        data = json.dumps(body).encode() if body is not None else b""
+        head = f"{method} {path} HTTP/1.1\r\nHost: {self.host}:{self.port}\r\nContent-Length: {len(data)}\r\n"
+        self.writer.write((head + "Content-Type: application/json\r\n\r\n").encode() + data)
+        status = int((await self.reader.readline()).split()[1])
+        length = 0
+        while (line := await self.reader.readline()) not in (b"\r\n", b""):
+            name, _, value = line.decode().partition(":")
+            if name.lower() == "content-length":
+                length = int(value)
+        answer = await self.reader.readexactly(length)
+        self.used = time.monotonic()
+        return status, json.loads(answer) if answer else {}
+
+    async def close(self) -> None:
+        if self.writer is not None:
+            self.writer.close()
+            with contextlib.suppress(OSError):
+                await self.writer.wait_closed()
+            self.writer = None
+
+
 @dataclass
 class Latencies:
     """Seconds, per kind of request, over all sessions of one run."""
@@ -50,6 +91,7 @@ class Latencies:
     answer: list[float] = field(default_factory=list)
     solved: list[float] = field(default_factory=list)
     read: list[float] = field(default_factory=list)
+    by_type: dict[str, list[float]] = field(default_factory=dict)  # answers, by event type
     unsolved: int = 0  # re-plans still not installed after SOLVE_WAIT
     triggers: Counter = field(default_factory=Counter)
 
@@ -58,25 +100,24 @@ class Latencies:
 SOLVE_WAIT = 60.0
 
 
-async def solved_after(client: httpx.AsyncClient, sid: str, st: dict, before: int, t0: float) -> float | None:
+async def solved_after(client: Http, sid: str, st: dict, before: int, t0: float) -> float | None:
     """Seconds from `t0` to the first state with a re-plan after `before` and none pending."""
     while st["replanning"] or len(st["replans"]) <= before:
         if time.perf_counter() - t0 > SOLVE_WAIT or st["finished"]:
             return None
-        r = await client.get(f"/api/sessions/{sid}", params={"newer_than": st["version"]})
-        st = r.json()
+        _, st = await client.request("GET", f"/api/sessions/{sid}?newer_than={st['version']}")
     return time.perf_counter() - t0
 
 
-async def person(client: httpx.AsyncClient, goal: str, lat: Latencies, deadline: float) -> bool:
-    created = await client.post("/api/sessions", json={"goal": goal})
-    if created.status_code != 201:
-        raise SystemExit(f"POST /api/sessions answered {created.status_code}: {created.text[:300]}")
-    sid = created.json()["id"]
+async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bool:
+    status, created = await client.request("POST", "/api/sessions", {"goal": goal})
+    if status != 201:
+        raise SystemExit(f"POST /api/sessions answered {status}: {str(created)[:300]}")
+    sid = created["id"]
     paused = said = False
     while time.time() < deadline:
         t0 = time.perf_counter()
-        st = (await client.get(f"/api/sessions/{sid}")).json()
+        _, st = await client.request("GET", f"/api/sessions/{sid}")
         lat.read.append(time.perf_counter() - t0)
         if st["finished"]:
             lat.triggers.update(t for r in st["replans"][1:] for t in r["trigger"].split("+"))
@@ -99,14 +140,14 @@ async def person(client: httpx.AsyncClient, goal: str, lat: Latencies, deadline:
             continue
         before = len(st["replans"])
         t0 = time.perf_counter()
-        r = await client.post(f"/api/sessions/{sid}/events", json=event)
+        status, answer = await client.request("POST", f"/api/sessions/{sid}/events", event)
         elapsed = time.perf_counter() - t0
-        if r.status_code != 200:
+        if status != 200:
             await asyncio.sleep(0.1)
             continue
-        answer = r.json()
         if answer["replanning"] or len(answer["replans"]) > before:  # the event asked for a re-plan
             lat.answer.append(elapsed)
+            lat.by_type.setdefault(event["type"], []).append(elapsed)
             solved = await solved_after(client, sid, answer, before, t0)
             if solved is None:
                 lat.unsolved += 1
@@ -115,13 +156,15 @@ async def person(client: httpx.AsyncClient, goal: str, lat: Latencies, deadline:
     return False
 
 
-async def run(url: str, sessions: int, timeout: float) -> tuple[int, Latencies]:
+async def run(port: int, sessions: int, timeout: float) -> tuple[int, Latencies]:
     lat = Latencies()
-    # uvicorn closes a connection idle for 5 s; httpx must not pick one that is closing
-    limits = httpx.Limits(max_connections=sessions + 4, keepalive_expiry=2.0)
-    async with httpx.AsyncClient(base_url=url, timeout=120, limits=limits) as client:
-        deadline = time.time() + timeout
-        ok = await asyncio.gather(*(person(client, "make a salad", lat, deadline) for _ in range(sessions)))
+    clients = [Http("127.0.0.1", port) for _ in range(sessions)]
+    deadline = time.time() + timeout
+    try:
+        ok = await asyncio.gather(*(person(c, "make a salad", lat, deadline) for c in clients))
+    finally:
+        for c in clients:
+            await c.close()
     return sum(ok), lat
 
 
@@ -160,8 +203,8 @@ def measure(sessions: int, speed: float, timeout: float) -> tuple[int, Latencies
                 time.sleep(0.2)
         t0 = time.time()
         try:
-            finished, lat = asyncio.run(run(url, sessions, timeout))
-        except httpx.HTTPError as exc:
+            finished, lat = asyncio.run(run(port, sessions, timeout))
+        except (OSError, asyncio.IncompleteReadError, ValueError) as exc:
             log = (db.parent / "server.log").read_text(errors="replace")[-3000:]
             raise SystemExit(f"the load failed ({exc!r}); the server said:\n{log}") from None
         return finished, lat, time.time() - t0
@@ -218,7 +261,10 @@ def main() -> None:
         notes.append(
             f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
             f"re-plans by trigger {dict(lat.triggers.most_common())}; "
-            f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}"
+            f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; answer p50/max ms by event: "
+            + ", ".join(
+                f"{k} {1000 * pct(v, 50):.0f}/{1000 * max(v):.0f}" for k, v in sorted(lat.by_type.items())
+            )
         )
         for name, values, target in rows:
             table.add_row(

@@ -200,6 +200,25 @@ def finish(page, server, sid: str) -> None:
     expect(page.locator("#btn-done")).to_be_disabled()
 
 
+#: The chart's re-plan labels (left, right, text), the re-plans its markers stand for, and
+#: the re-plans the page lists, read from one rendering.
+REPLAN_MARKERS = """() => [
+  [...document.querySelectorAll('#gantt text.replan-label')]
+    .map(t => { const b = t.getBBox(); return [b.x, b.x + b.width, t.textContent]; }),
+  [...document.querySelectorAll('#gantt g.replan-group')].reduce((n, g) => n + Number(g.dataset.count), 0),
+  document.querySelectorAll('#replans li').length]"""
+
+
+def check_replan_markers(page) -> None:
+    """Every re-plan has a marker on the chart, and no two markers' labels overlap (re-plans
+    too close for their own label share one, "↻3–7")."""
+    labels, marked, listed = page.evaluate(REPLAN_MARKERS)
+    assert listed >= 2 and marked == listed, f"{marked} re-plans on the chart, {listed} listed"
+    labels.sort()
+    for (_, right, text), (left, _, after) in zip(labels, labels[1:]):
+        assert left >= right - 0.5, f"re-plan labels {text} and {after} overlap: {labels}"
+
+
 @pytest.mark.parametrize("viewport", ["desktop", "phone"])
 def test_a_whole_session_in_the_browser(browser, server, viewport):
     from playwright.sync_api import expect
@@ -213,6 +232,7 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
         no_horizontal_scroll(page)
         check_pause(page)
         check_goal_change(page)
+        check_replan_markers(page)
         no_horizontal_scroll(page)
         touch_targets_ok(page)
         # Every bar is labelled (a truncated label or, when too narrow, its tooltip).

@@ -200,7 +200,7 @@
     const s = state, svg = $("gantt");
     if (!s) return;
     const W = Math.max(240, $("gantt-box").clientWidth), narrow = W < 560;
-    const left = narrow ? 58 : 84, right = 12, top = 26, lane = narrow ? 40 : 46, barH = lane - 14;
+    const left = narrow ? 58 : 84, right = 12, top = 30, lane = narrow ? 40 : 46, barH = lane - 14;
     const agents = s.agents.map((a) => a.id);
     const kinds = Object.fromEntries(s.agents.map((a) => [a.id, a.kind]));
     const entries = s.finished ? [] : s.schedule.entries || [];  // once finished, show what happened
@@ -229,11 +229,7 @@
         g.push(...bar(e.task, e.start, e.end, y, barH, x, running[e.task] ? "running" : "planned", kinds[a], a, colour));
       });
     });
-    s.replans.slice(1).forEach((r) => {
-      g.push(el("line", { class: "replan", x1: x(r.time), x2: x(r.time), y1: top - 6, y2: top + agents.length * lane,
-                          stroke: "var(--replan)", "stroke-width": 2, "stroke-dasharray": "5 3" }));
-      g.push(el("text", { x: x(r.time), y: top - 9, "font-size": 10, "text-anchor": "middle", fill: "#8a3d6b" }, "↻" + r.count));
-    });
+    replanClusters(s.replans.slice(1), x).forEach((c) => g.push(replanMarker(c, x, top, top + agents.length * lane)));
     const nx = x(t), anchor = nx > W - 70 ? "end" : nx < left + 40 ? "start" : "middle";
     g.push(el("line", { id: "now-line", x1: nx, x2: nx, y1: 12, y2: top + agents.length * lane, stroke: "var(--now)", "stroke-width": 3 }));
     g.push(el("text", { id: "now-label", x: nx + (anchor === "start" ? 4 : anchor === "end" ? -4 : 0), y: 11, "font-size": 11,
@@ -241,6 +237,37 @@
     svg.replaceChildren(...g);
     const rb = Object.entries(s.running).find(([a]) => a !== s.human.id);
     $("robot-progress").style.width = rb ? Math.min(100, 100 * (t - rb[1].start) / Math.max(0.1, rb[1].planned)) + "%" : "0";
+  }
+
+  // Re-plans whose label would overlap the one before share its marker ("↻3–7"): each
+  // label starts at its first re-plan and the next marker starts after it, so labels never
+  // overlap however many re-plans there are (a late task on a phone once made 20 in a row).
+  const replanLabel = (c) => "↻" + c[0].count + (c.length > 1 ? "–" + c[c.length - 1].count : "");
+  const labelWidth = (text) => 7 * text.length + 4;  // 10 px font, generous
+
+  function replanClusters(replans, x) {
+    const out = [];
+    for (const r of replans) {
+      const last = out[out.length - 1];
+      if (last && x(r.time) < x(last[0].time) + labelWidth(replanLabel(last))) last.push(r);
+      else out.push([r]);
+    }
+    return out;
+  }
+
+  function replanMarker(c, x, y1, y2) {
+    const a = c[0], b = c[c.length - 1], xa = x(a.time), xb = x(b.time);
+    const group = el("g", { class: "replan-group", "data-count": c.length });
+    group.append(el("title", {}, (c.length > 1 ? "re-plans " + a.count + "–" + b.count : "re-plan " + a.count) + ": " +
+      c.map((r) => clock(r.time) + " " + r.trigger.split("+").join(", ")).join("; ")));
+    if (c.length > 1) group.append(el("rect", { x: xa, y: y1 - 6, width: Math.max(3, xb - xa), height: y2 - y1 + 6,
+                                               fill: "var(--replan)", "fill-opacity": 0.15 }));
+    for (const at of c.length > 1 ? [xa, xb] : [xa]) {
+      group.append(el("line", { class: "replan", x1: at, x2: at, y1: y1 - 6, y2, stroke: "var(--replan)",
+                                "stroke-width": 2, "stroke-dasharray": "5 3" }));
+    }
+    group.append(el("text", { x: xa, y: y1 - 9, "font-size": 10, fill: "#8a3d6b", class: "replan-label" }, replanLabel(c)));
+    return group;
   }
 
   function bar(task, start, stop, y, h, x, kind, agentKind, agent) {
