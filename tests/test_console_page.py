@@ -6,6 +6,7 @@ resume, change the goal (the page must say what changed), finish and start anew.
 network to anything but the server is blocked. Screenshots go to out/.
 """
 
+import itertools
 import re
 import time
 from pathlib import Path
@@ -215,7 +216,7 @@ def check_replan_markers(page) -> None:
     labels, marked, listed = page.evaluate(REPLAN_MARKERS)
     assert listed >= 2 and marked == listed, f"{marked} re-plans on the chart, {listed} listed"
     labels.sort()
-    for (_, right, text), (left, _, after) in zip(labels, labels[1:]):
+    for (_, right, text), (left, _, after) in itertools.pairwise(labels):
         assert left >= right - 0.5, f"re-plan labels {text} and {after} overlap: {labels}"
 
 
