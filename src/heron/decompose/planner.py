@@ -24,6 +24,7 @@ from functools import cache
 from typing import Any
 
 from heron.data_tables import data_table
+from heron.decompose import fast_downward
 from heron.errors import HeronError
 from heron.grounding import WORK_AREA_TYPE
 from heron.scene import Scene
@@ -361,7 +362,7 @@ def _run_planner(  # noqa: C901
         problem.add_fluent(fl, default_initial_value=False)
         if name in initial:
             problem.set_initial_value(fl(), True)
-    plan = [keys[a.action.name] for a in _solve_problem(problem, conditions).actions]
+    plan = [keys[name] for name in _solve_problem(problem, conditions)]
     return [model.actions[k][0] for k in plan], deorder(model, initial, plan)
 
 
@@ -418,11 +419,17 @@ def _problem_class() -> Any:
     return KindOnceProblem
 
 
-def _solve_problem(problem: Any, conditions: tuple[Condition, ...]) -> Any:
+def _solve_problem(problem: Any, conditions: tuple[Condition, ...]) -> list[str]:
+    """The names of the plan's actions, in order."""
     import unified_planning.shortcuts as up
     from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
 
     engine = _engine()
+    if engine == "fast-downward" and fast_downward.available():
+        actions, status = fast_downward.plan(problem)
+        if actions is None:
+            raise _no_plan(conditions, engine, status)
+        return actions
     if engine == "fast-downward":
         result = _fast_downward().solve(problem)
         plan = result.plan
@@ -450,12 +457,16 @@ def _solve_problem(problem: Any, conditions: tuple[Condition, ...]) -> Any:
         )
         or plan is None
     ):
-        wanted = ", ".join(str(c) for c in conditions)
-        raise PlanningError(
-            f"no sequence of HERON's sub-tasks reaches: {wanted} in this kitchen ({engine}: "
-            f"{result.status.name.lower()}); check that the objects named can be moved, cut or heated"
-        )
-    return plan
+        raise _no_plan(conditions, engine, result.status.name.lower())
+    return [a.action.name for a in plan.actions]
+
+
+def _no_plan(conditions: tuple[Condition, ...], engine: str, status: str) -> PlanningError:
+    wanted = ", ".join(str(c) for c in conditions)
+    return PlanningError(
+        f"no sequence of HERON's sub-tasks reaches: {wanted} in this kitchen ({engine}: {status}); "
+        "check that the objects named can be moved, cut or heated"
+    )
 
 
 @cache

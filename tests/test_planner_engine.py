@@ -1,0 +1,60 @@
+"""Fast Downward run in-process (translator here, search binary once) plans as its driver does."""
+
+import pytest
+
+from heron.api import resolve_scene
+from heron.data_tables import data_table
+from heron.decompose import fast_downward, planner
+from heron.decompose.planner import PlanningError, plan_conditions
+from heron.decompose.recipes import RecipeDecomposer
+from heron.tasks import Condition
+from heron.world import World
+
+pytestmark = pytest.mark.skipif(
+    not fast_downward.available(), reason="up-fast-downward's wheel layout differs"
+)
+
+CASES = [
+    ("FloorPlan1", "salad"),
+    ("FloorPlan7", "baking"),
+    ("FloorPlan11", "chicken with grilled vegetables"),
+    ("FloorPlan4", "tomato pasta"),
+]
+
+
+def _graphs(monkeypatch, in_process: bool):
+    """Every case's graph and its goal change's graph, planned cold by one of the two routes."""
+    planner.clear_caches()
+    if not in_process:  # the reference: unified-planning's engine, which runs Fast Downward's driver
+        monkeypatch.setattr(fast_downward, "available", lambda: False)
+    changes = data_table("goal_changes.yaml")
+    out = {}
+    for kitchen, dish in CASES:
+        d = RecipeDecomposer()
+        scene = resolve_scene(f"{kitchen}+standins", goal=f"make {dish}")
+        graph = out[kitchen, dish] = d.decompose(f"make {dish}", scene)
+        out[kitchen, changes[dish]] = d.decompose(changes[dish], scene, current=graph.goal)
+    monkeypatch.undo()
+    planner.clear_caches()
+    return out
+
+
+def test_in_process_fast_downward_gives_the_drivers_plans(monkeypatch):
+    fast, driver = _graphs(monkeypatch, True), _graphs(monkeypatch, False)
+    assert fast.keys() == driver.keys() and len(fast) == 2 * len(CASES)
+    for key, graph in fast.items():
+        assert graph == driver[key], key
+        assert graph.tasks, key
+
+
+def test_the_translator_writes_nothing_to_the_callers_stdout(capfd, fp1):
+    planner.clear_caches()
+    RecipeDecomposer().decompose("make a salad", fp1)
+    assert capfd.readouterr().out == ""
+
+
+def test_an_unreachable_goal_is_a_planning_error_naming_it(fp1):
+    # Only sliced bread goes into a toaster (see _accepts): no sequence of steps puts a tomato there.
+    world = World.initial(fp1)
+    with pytest.raises(PlanningError, match=r"Tomato in Toaster.*fast-downward: unsolvable"):
+        plan_conditions((Condition.parse("Tomato in Toaster"),), world)
