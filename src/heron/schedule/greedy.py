@@ -55,23 +55,59 @@ def greedy_entries(
     `factors[task]` stretches the task's chain length (its priority), for
     `randomized_greedy`.
     """
-    order = {t.id: i for i, t in enumerate(problem.open_tasks())}
-    g = problem.open_graph()
-    tail = _chain_tails(problem, g)
-    if factors is not None:
-        tail = {t: v * factors.get(t, 1.0) for t, v in tail.items()}
+    placed = _list_schedule(problem, _Graph.of(problem), fifo, preference, slack, factors)
+    return [_entry(*p) for p in placed]
+
+
+def _entry(tid: str, agent: str, start: float, end: float, travel: float) -> Entry:
+    return Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3), travel=round(travel, 3))
+
+
+@dataclass(frozen=True)
+class _Graph:
+    """What every list schedule of a problem shares: the open-task DAG as lists, the task
+    order and the chain lengths (computed once for the many runs of `randomized_greedy`)."""
+
+    order: dict[str, int]
+    successors: dict[str, list[str]]
+    predecessors: dict[str, list[str]]
+    tail: dict[str, float]
+
+    @classmethod
+    def of(cls, problem: Problem) -> _Graph:
+        g = problem.open_graph()
+        return cls(
+            order={t.id: i for i, t in enumerate(problem.open_tasks())},
+            successors={t: list(g.successors(t)) for t in g},
+            predecessors={t: list(g.predecessors(t)) for t in g},
+            tail=_chain_tails(problem, g),
+        )
+
+
+Placed = tuple[str, str, float, float, float]  # task, agent, start, end, travel (unrounded)
+
+
+def _list_schedule(
+    problem: Problem,
+    graph: _Graph,
+    fifo: bool,
+    preference: dict[tuple[str, str], float] | None,
+    slack: float,
+    factors: Mapping[str, float] | None,
+) -> list[Placed]:
+    """`greedy_entries`' schedule as tuples (building the Entry models is a third of a run)."""
+    order, succ, pred = graph.order, graph.successors, graph.predecessors
+    tail = graph.tail if factors is None else {t: v * factors.get(t, 1.0) for t, v in graph.tail.items()}
     free = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
     where: dict[str, str | None] = dict.fromkeys(free)
     finish: dict[str, float] = {}
     resource_free: dict[str, float] = {}
-    entries: list[Entry] = []
+    placed: list[Placed] = []
     released = {r.task for r in problem.running if r.released}
 
     def place(tid: str, agent: str, start: float, end: float, travel: float) -> None:
         task = problem.task(tid)
-        entries.append(
-            Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3), travel=round(travel, 3))
-        )
+        placed.append((tid, agent, start, end, travel))
         finish[tid] = end
         if tid not in released:  # a process left running holds its agent no more
             free[agent] = max(free[agent], problem.released_at(tid, agent, start))
@@ -81,14 +117,14 @@ def greedy_entries(
 
     for run in problem.running:
         place(run.task, run.agent, problem.now, problem.now + run.remaining, 0.0)
-    indegree = {t: g.in_degree(t) for t in g}
+    indegree = {t: len(ps) for t, ps in pred.items()}
     ready_at = {t: problem.now for t, d in indegree.items() if d == 0}
     for run in problem.running:
         ready_at.pop(run.task, None)
-        for s in g.successors(run.task):
+        for s in succ[run.task]:
             indegree[s] -= 1
             if indegree[s] == 0:  # every predecessor is running: the latest end
-                ready_at[s] = max(finish[p] for p in g.predecessors(s))
+                ready_at[s] = max(finish[p] for p in pred[s])
     # Ready tasks in a heap: fifo by release time, greedy by longest chain (order breaks ties).
     heap = [((ready_at[t], order[t]) if fifo else (-tail[t], order[t]), t) for t in ready_at]
     heapq.heapify(heap)
@@ -99,12 +135,17 @@ def greedy_entries(
         weight = {a: slack * (1 - preference.get((tid, a), 0.0)) for a in task.duration} if preference else {}
         agent, start, travel = _pick_agent(problem, tid, free, where, earliest, fifo, weight)
         place(tid, agent, start, start + task.duration[agent], travel)
-        for s in g.successors(tid):
+        for s in succ[tid]:
             indegree[s] -= 1
             if indegree[s] == 0:
-                ready_at[s] = max(finish[p] for p in g.predecessors(s))
+                ready_at[s] = max(finish[p] for p in pred[s])
                 heapq.heappush(heap, ((ready_at[s], order[s]) if fifo else (-tail[s], order[s]), s))
-    return entries
+    return placed
+
+
+def _span(problem: Problem, placed: list[Placed]) -> float:
+    """The makespan of `placed` as its entries will have it (ends rounded to ms)."""
+    return max([problem.now, *(round(p[3], 3) for p in placed)])
 
 
 def _chain_tails(problem: Problem, g: nx.DiGraph) -> dict[str, float]:
@@ -165,6 +206,8 @@ CLIMB_SIGMA = 0.3
 #: The climb stops once it has gone max(PATIENCE, runs until its last gain) runs without a
 #: shorter schedule (50 x 10: its last gain at run 32 of 400; 100 x 10 still gains at 250).
 PATIENCE = 50
+#: A climb that has not gained for this many runs starts again from new random priorities.
+RESTART = 60
 ROUND_SLACKS = (0.0, 0.25, 0.5, 1.0)
 
 
@@ -179,11 +222,12 @@ def randomized_greedy(
 
     First one run per slack of ROUND_SLACKS (only 0 without `preference`), factors
     uniform in [1, 1 + NOISE); then a climb from the best: change the factors of a share
-    CLIMB_SHARE of the tasks, keep the change if the makespan does not grow. Runs while
-    `clock` leaves time for another, or `runs` of them (deterministic), and while it
-    still gains (PATIENCE), so that CP-SAT gets the time where it can prove the optimum. At 10 agents this
-    beats the assignment search, which moves one task at a time (100 tasks: 246 ->
-    231-243 in 1.2 s at load 8, 2026).
+    CLIMB_SHARE of the tasks, keep the change if the makespan does not grow; a climb
+    stuck for RESTART runs starts again from new random factors. Runs while `clock`
+    leaves time for another, or `runs` of them (deterministic), and while the best still
+    improves (PATIENCE), so that CP-SAT gets the time where it can prove the optimum.
+    At 10 agents this beats the assignment search, which moves one task at a time (100
+    tasks: 246 -> 231-246 by seed in 1 s at load 4-8, 2026).
     """
     rng = np.random.default_rng(seed)
     ids = [t.id for t in problem.open_tasks()]
@@ -195,27 +239,34 @@ def randomized_greedy(
             return done < budget
         return not done or clock is None or clock.left() > 1.5 * (time.perf_counter() - t0) / done
 
-    best: tuple[float, dict[str, float], float, list[Entry]] | None = None
-    for slack in ROUND_SLACKS if preference else (0.0,):
-        if not more():
-            break
+    graph = _Graph.of(problem)
+    slacks = ROUND_SLACKS if preference else (0.0,)
+
+    def start(slack: float) -> tuple[float, dict[str, float], float, list[Placed]]:
         factors = dict(zip(ids, (1.0 + NOISE * rng.random(len(ids))).tolist(), strict=True))
-        entries = greedy_entries(problem, preference=preference, slack=slack, factors=factors)
-        done += 1
-        if best is None or span_of(problem, entries) < best[0]:
-            best = (span_of(problem, entries), factors, slack, entries)
-    assert best is not None
+        placed = _list_schedule(problem, graph, False, preference, slack, factors)
+        return _span(problem, placed), factors, slack, placed
+
+    starts = [start(slack) for slack in slacks[: max(1, budget or len(slacks))]]
+    done = len(starts)
+    here = best = min(starts, key=lambda s: s[0])
     changed = max(1, round(CLIMB_SHARE * len(ids)))
-    gained = done  # runs when the makespan last went down: stop after as many again (>= PATIENCE)
+    gained = moved = done  # runs at the last new best, and at the last gain of this climb
     while more() and done - gained <= max(PATIENCE, gained):
-        span, factors, slack, _ = best
+        if done - moved > RESTART:  # this climb is stuck: a new start
+            here, moved = start(slacks[int(rng.integers(len(slacks)))]), done + 1
+            done += 1
+            continue
+        span, factors, slack, _ = here
         trial = dict(factors)
         picks = rng.choice(len(ids), size=min(changed, len(ids)), replace=False)
         for j, z in zip(picks.tolist(), rng.standard_normal(len(picks)).tolist(), strict=True):
             trial[ids[j]] *= math.exp(CLIMB_SIGMA * z)
-        entries = greedy_entries(problem, preference=preference, slack=slack, factors=trial)
+        placed = _list_schedule(problem, graph, False, preference, slack, trial)
         done += 1
-        if span_of(problem, entries) <= span:
-            gained = done if span_of(problem, entries) < span else gained
-            best = (span_of(problem, entries), trial, slack, entries)
-    return best[3]
+        if _span(problem, placed) <= span:
+            moved = done if _span(problem, placed) < span else moved
+            here = (_span(problem, placed), trial, slack, placed)
+        if here[0] < best[0]:
+            best, gained = here, done
+    return [_entry(*p) for p in best[3]]
