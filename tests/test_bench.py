@@ -332,7 +332,7 @@ def test_oracle_is_never_beaten_and_knows_the_pause():
     from heron.simulate import _Setup, pause_draws
 
     for seed in range(3):
-        setup = _Setup(default_team(), seed, "pause", HumanParams(), "paper", None, "robots", {}, ())
+        setup = _Setup(default_team(), seed, "pause", HumanParams(), "paper", None, "robots", {})
         pauses = pause_draws(setup)
         oracle = _paper_trial("salad", "oracle", seed, "pause").results()
         heron = _paper_trial("salad", "heron", seed, "pause").results()
@@ -340,20 +340,20 @@ def test_oracle_is_never_beaten_and_knows_the_pause():
         assert set(pauses) == {"human"} and 5.0 <= pauses["human"][1] <= 15.0
 
 
-def test_oracle_plans_a_pause_in_the_first_task_as_a_late_start():
-    """The pause falls in whichever task the person does first: planned as a late start,
-    the oracle's plan is what the trial realises, and it knows no agent starts earlier."""
-    from heron.estimate.reference import BEFORE_FIRST, TruthEstimator
-    from heron.experiment import _graph, parse_team
-    from heron.session import Session
+def test_the_oracle_places_two_peoples_pauses_knowingly():
+    """2h2r salad trial 2 of the grid (seed 0): one person pauses in their first task, the
+    other in their fourth. HERON re-planning at the pause realised 94.65 s, below the old
+    oracle's 95.80 s; the known-pauses plan gives the other person at most three tasks."""
+    from heron.experiment import run_trial
 
-    graph, sc = _graph("salad", "paper", "", None)
-    team = parse_team("1h1r")
-    est = TruthEstimator(extra=[(BEFORE_FIRST, "human", 12.5)])
-    assert est.estimate(graph, sc, team).problem.available_from == {"human": 12.5}
-    session = Session(scene=sc, team=team, graph=graph, estimator=est)
-    first = min(e.start for e in session.schedule.entries if e.agent == "human")
-    assert first >= 12.5
+    specs = {s.method: s for s in grid(["salad"], ["heron", "oracle"], 3, teams=["2h2r"]) if s.trial == 2}
+    assert specs["oracle"].mode == "pause"
+    oracle, heron = run_trial(specs["oracle"]), run_trial(specs["heron"])
+    assert oracle["success"] and heron["final_makespan"] >= oracle["final_makespan"] - 1e-6
+    per_person = {}
+    for e in oracle["executed"]:
+        per_person[e["agent"]] = per_person.get(e["agent"], 0) + 1
+    assert per_person.get("human1", 0) <= 3  # its pause would come in its 4th task
 
 
 def test_heron_does_not_beat_the_oracle_where_it_once_did():

@@ -247,3 +247,30 @@ def test_two_humans_two_robots_each_human_with_their_own_draw(tmp_path):
     assert trial.results()["success"]
     assert set(trial.kappa) == {"ann", "bob"} and trial.kappa["ann"] != trial.kappa["bob"]
     assert len({e.agent for e in trial.session.done.values()}) >= 3  # the work is shared out
+
+
+@pytest.mark.parametrize(
+    ("running", "needs_it"),
+    [
+        (["open_Drawer", "pickup_Knife"], ["slice_Tomato", "slice_Lettuce"]),  # the knife in hand
+        (["open_Drawer"], ["pickup_Knife"]),  # the drawer the knife is in, being opened
+    ],
+)
+def test_a_goal_change_keeps_new_steps_waiting_for_what_a_running_step_brings(running, needs_it):
+    """Salad -> 'with tomato not apple' while a person still fetches the knife (or opens its
+    drawer): the re-planned slices (the pickup) wait for that step, though they touch
+    other objects. Two people on 2h2r failed 'no knife has been fetched' here."""
+    graph, scene = graph_for("salad")
+    s = Session(scene=scene, team=_slow_team(), graph=graph, config=SessionConfig(time_limit=0.5))
+    t = 0.0
+    for task in running:
+        assert s.start(task, "human", t)
+        if task != running[-1]:
+            t += 5.0
+            s.finish("human", t)
+    s.utterance("to make salad with tomato not apple", t + 1.0)
+    for task in needs_it:
+        assert (running[-1], task) in s.graph.deps, (task, s.graph.deps)
+        entry = next(e for e in s.schedule.entries if e.task == task)
+        running_end = next(e.end for e in s.schedule.entries if e.task == running[-1])
+        assert entry.start >= running_end - 1e-9

@@ -28,6 +28,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from graphlib import TopologicalSorter
 from typing import Any, Literal
 
 from pydantic import Field
@@ -568,12 +569,21 @@ class Session:
     def _on_utterance(self, ev: Utterance) -> None:
         self._log(ev)
         new = self.decomposer.decompose(ev.text, self.scene, current=self.graph.goal)
+        if self._same_goal(new):
+            return  # said again (a second person repeats it): nothing to re-plan
         if self.config.goal_changes == "ignore" or "goal_change" not in self.config.replan_on:
             self.scored_graph = self._merge(new)  # the person still wants it: success is judged on it
             return
         self.graph = self._merge(new)
         self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
         self._replan("goal_change")
+
+    def _same_goal(self, new: TaskGraph) -> bool:
+        """Whether `new` asks for exactly the conditions the goal already has."""
+        current = (self.scored_graph or self.graph).goal
+        if new.goal is None or current is None:
+            return False
+        return set(new.goal.conditions) == set(current.conditions)
 
     def check_decline(self, agent: str, task: str) -> None:
         """Raise SessionError naming the problem if `agent` cannot decline `task` now."""
@@ -686,11 +696,41 @@ class Session:
         old = {k.id for k in kept}
         deps = [(a, b) for a, b in self.graph.deps if a in old and b in old]
         deps += [(names[a], names[b]) for a, b in remaining.deps]
-        deps += [
-            (r, f.id) for r in running for f in fresh if set(self.graph.get(r).objects()) & set(f.objects())
-        ]
+        deps += [(r, f) for r, f in self._waits_on_running(running, fresh, deps) if (r, f) not in deps]
         tasks = (*kept, *fresh)
         return TaskGraph(tasks=tasks, deps=tuple(dict.fromkeys(deps)), goal=remaining.goal).reduced()
+
+    def _waits_on_running(
+        self, running: list[str], fresh: list[SubTask], deps: list[tuple[str, str]]
+    ) -> list[tuple[str, str]]:
+        """(running, new) pairs where the new step needs the running one finished.
+
+        A new step touching a running step's objects waits for it; so does one whose
+        preconditions only the running step brings about (a slice needs the knife a
+        person is still fetching, a pickup the drawer someone is still opening): it is
+        checked in the world where every running step but that one has finished and the
+        new step's own new predecessors are done.
+        """
+        pairs = [
+            (r, f.id) for r in running for f in fresh if set(self.graph.get(r).objects()) & set(f.objects())
+        ]
+        new_ids = {f.id for f in fresh}
+        preds = {f.id: {a for a, b in deps if b == f.id and a in new_ids} for f in fresh}
+        by_id = {f.id: f for f in fresh}
+        order = [by_id[t] for t in TopologicalSorter(preds).static_order()]
+        for r in running:
+            world = self.world.copy()
+            world.busy.clear()
+            for other in running:
+                if other != r:
+                    world.finish(self.graph.get(other))
+            for f in order:
+                try:
+                    world.check(f)
+                except StepFailed:
+                    pairs.append((r, f.id))
+                world.finish(f)
+        return list(dict.fromkeys(pairs))
 
     def _replan(self, trigger: str) -> None:
         """Solve the problem as of now (validated) and record the new schedule."""

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from collections.abc import Generator
 from dataclasses import dataclass, field
-from dataclasses import replace as dc_replace
 from typing import Any, Literal
 
 import numpy as np
@@ -28,7 +27,7 @@ from heron.baselines import Method, get_method
 from heron.decompose import DECOMPOSERS
 from heron.estimate import ESTIMATORS, Estimator
 from heron.estimate.physics import PhysicsEstimator
-from heron.estimate.reference import BEFORE_FIRST, reference_seconds
+from heron.estimate.reference import reference_seconds
 from heron.executors import ExecutionResult, RobotExecutor, run_blocking
 from heron.grounding import ground_graph
 from heron.human import HUMAN_MODELS, HumanBehaviour, HumanParams, Mode, TaskDraw, goal_change_utterance
@@ -172,7 +171,6 @@ def simulate(
         executor,
         executor_agents,
         priors or {},
-        (),
     )
     method = method or get_method("heron")
     config = config or method.config
@@ -193,7 +191,6 @@ class _Setup:
     executor: RobotExecutor | None
     executor_agents: Literal["robots", "all"]
     priors: dict[str, Gaussian]
-    extra: tuple[tuple[str, str, float], ...]
 
 
 def _trial(graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method, setup: _Setup) -> Trial:
@@ -203,7 +200,7 @@ def _trial(graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method
     models = _human_models(team, seed, mode, setup.human, setup.human_model)
     options: dict[str, Any] = {}
     if method.estimator == "truth":
-        options = {"kappa": {h: m.kappa for h, m in models.items()}, "extra": [list(e) for e in setup.extra]}
+        options = {"kappa": {h: m.kappa for h, m in models.items()}}
     estimator: Estimator = ESTIMATORS.create(method.estimator, **options)
     if method.knows_future and mode == "goal_change" and graph.goal is not None:
         graph = DECOMPOSERS.create("recipes").decompose(
@@ -469,55 +466,38 @@ def pause_draws(setup: _Setup) -> dict[str, tuple[int, float]]:
     return out
 
 
-def _kth_tasks(
-    trial: Trial, pauses: dict[str, tuple[int, float]], first_as_late_start: bool = False
-) -> tuple[tuple[str, str, float], ...]:
-    """Where the pauses fall in a trial's initial plan: (task, human, seconds) each; with
-    `first_as_late_start` a pause in the first task is `BEFORE_FIRST` (a late start)."""
-    first = trial.session.replans[0].schedule
-    out = []
-    for person, (k, seconds) in sorted(pauses.items()):
-        mine = sorted((e for e in first.entries if e.agent == person), key=lambda e: (e.start, e.task))
-        if k == 0 and first_as_late_start:
-            out.append((BEFORE_FIRST, person, seconds))
-        elif k < len(mine):
-            out.append((mine[k].task, person, seconds))
-    return tuple(out)
-
-
 def oracle_trial(
     graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method, setup: _Setup
 ) -> Trial:
     """The best realised trial over full-knowledge plans: a lower reference no method should beat.
 
-    Candidate 0 plans on the truth and re-plans when the (known) pause comes. The pause
-    falls in a person's k-th task, so which task holds it depends on the plan: the other
-    candidates plan with the pause already in and execute without re-planning. A pause in
-    the first task (k = 0) is planned as a late start, exact whichever task comes first; a
-    later one is added to the task that is k-th in a plan (iterating: plan, see which task
-    is k-th, add the pause there, re-plan). Without pauses candidate 0 is exact.
+    Without pauses it plans once on the truth (the final goal included) and that plan is
+    what the trial realises. A pause falls in a person's k-th task, so which task holds it
+    depends on the plan: the known-pauses model (heron.schedule.known_pauses) chooses it
+    knowingly and the plan runs without re-planning. Unless that plan is proven optimal,
+    the truth re-planned when the pause comes is tried too, and the known-pauses model
+    again from the better realised run of the two.
     """
-    best = _trial(graph, scene, config, method, setup)
+    from heron.schedule.known_pauses import PROVEN
+
     pauses = pause_draws(setup) if setup.mode == "pause" else {}
-    static = config.replace(replan_on=())
-    todo = [_kth_tasks(best, pauses)]
-    if any(k == 0 for k, _ in pauses.values()):
-        todo.insert(0, _kth_tasks(best, pauses, first_as_late_start=True))
-    tried: set[tuple] = set()
-    while todo and len(tried) < ORACLE_CANDIDATES:
-        extra = todo.pop(0)
-        if not extra or extra in tried:
-            continue
-        tried.add(extra)
-        cand = _trial(graph, scene, static, method, dc_replace(setup, extra=extra))
-        if _better(cand, best):
-            best = cand
-        todo.append(_kth_tasks(cand, pauses))
-    return best
+    if not pauses:
+        return _trial(graph, scene, config, method, setup)
+    known = [[person, k, seconds] for person, (k, seconds) in sorted(pauses.items())]
+    static = config.replace(replan_on=(), solver="cpsat")
 
+    def planned(start_from: list[list[Any]]) -> Trial:
+        options = {"pauses": known, "start_from": start_from}
+        return _trial(graph, scene, static.replace(solver_options=options), method, setup)
 
-#: At most this many pause placements are tried per oracle trial.
-ORACLE_CANDIDATES = 4
+    best = planned([])
+    if (best.session.replans[0].schedule.reason or "").startswith(PROVEN):
+        return best
+    replanned = _trial(graph, scene, config, method, setup)
+    if _better(replanned, best):
+        best = replanned
+    again = planned([[e.task, e.agent, e.start] for e in best.session.done.values()])
+    return again if _better(again, best) else best
 
 
 def _better(a: Trial, b: Trial) -> bool:

@@ -19,9 +19,6 @@ from heron.estimate.physics import PhysicsEstimator, capability_rule
 from heron.scene import Scene
 from heron.tasks import TaskGraph
 
-#: The task of an `extra` entry that falls in the agent's first task, whichever it is.
-BEFORE_FIRST = "*first*"
-
 
 def reference_seconds(verb: str) -> float | None:
     """Table 3's average for a verb, or None where the table has none."""
@@ -33,13 +30,10 @@ def reference_seconds(verb: str) -> float | None:
 class TruthEstimator:
     """True durations and capability; humans scaled by their true multiplier `kappa`.
 
-    `extra`: (task, agent, seconds) known to be added to that task on that agent (a pause);
-    task `BEFORE_FIRST`: to whichever task the agent does first, planned as a late start
-    (the same finish times, whichever task that is).
+    Pauses are not durations: the oracle plans them with `heron.schedule.known_pauses`.
     """
 
     kappa: dict[str, float] = field(default_factory=dict)
-    extra: list[tuple[str, str, float]] = field(default_factory=list)
 
     def estimate(self, graph: TaskGraph, scene: Scene, team: Team) -> Estimate:
         physics = PhysicsEstimator().estimate(graph, scene, team)
@@ -48,12 +42,10 @@ class TruthEstimator:
             ref = reference_seconds(graph.get(ptask.id).verb)
             durations = {
                 a: ptask.scaled(a, self.kappa.get(a, 1.0), ref if ref is not None else d)
-                + sum(sec for task, agent, sec in self.extra if (task, agent) == (ptask.id, a))
                 for a, d in ptask.duration.items()
             }
             tasks.append(ptask.replace(duration=durations))
-        late = {agent: sec for task, agent, sec in self.extra if task == BEFORE_FIRST}
-        problem = physics.problem.replace(tasks=tuple(tasks), available_from=late)
+        problem = physics.problem.replace(tasks=tuple(tasks))
         return physics.replace(problem=problem)
 
 

@@ -17,6 +17,7 @@ assignment search (`heron.schedule.search`) improves that hint first.
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -110,11 +111,20 @@ class CpSatScheduler:
     deterministic: bool = False
     #: The hang guard of deterministic mode, in wall seconds per second of limit.
     guard: float = GUARD
+    #: Known pauses, [agent, k, seconds] each: `agent`'s k-th new task takes that much longer
+    #: (the oracle's plans, heron.schedule.known_pauses); `start_from` [task, agent, start]
+    #: is then the plan the search starts from.
+    pauses: Sequence[Any] = ()
+    start_from: Sequence[Any] = ()
 
     def solve(self, problem: Problem, time_limit: float = 10.0, hint: Schedule | None = None) -> Schedule:
         """Every phase takes its share of what is left of `time_limit`, so the call returns
         by then with the best valid schedule found (in deterministic mode the limit is
         CP-SAT's deterministic time and the clock only guards against a hang)."""
+        if self.pauses:
+            from heron.schedule.known_pauses import solve_with_pauses
+
+            return solve_with_pauses(self, problem, time_limit, hint)
         clock = Clock(self.guard * time_limit + 5.0 if self.deterministic else time_limit)
         reason = infeasibility_reason(problem)
         if reason:
@@ -328,6 +338,15 @@ class CpSatScheduler:
         )
 
 
+@dataclass(frozen=True)
+class KnownPause:
+    """A pause known in advance: `agent`'s `index`-th new task (0-based) takes `seconds` longer."""
+
+    agent: str
+    index: int
+    seconds: float
+
+
 class _CpModel(cp_model.CpModel):
     """CpModel without the deprecated camelCase aliases it adds to every instance.
 
@@ -379,17 +398,29 @@ class _Model:
 
     @classmethod
     def build(
-        cls, problem: Problem, hint: list[Entry], lb: float, clock: Clock | None = None, reserve: float = 0.0
+        cls,
+        problem: Problem,
+        hint: list[Entry],
+        lb: float,
+        clock: Clock | None = None,
+        reserve: float = 0.0,
+        pauses: tuple[KnownPause, ...] = (),
     ) -> _Model | None:
         """The model, or None if `clock` (less `reserve`) runs out first: building a model of
         thousands of tasks takes seconds in Python, more than a short limit allows."""
         try:
-            return cls(problem, hint, lb, clock, reserve)
+            return cls(problem, hint, lb, clock, reserve, pauses)
         except _OutOfTime:
             return None
 
     def __init__(
-        self, problem: Problem, hint: list[Entry], lb: float, clock: Clock | None = None, reserve: float = 0.0
+        self,
+        problem: Problem,
+        hint: list[Entry],
+        lb: float,
+        clock: Clock | None = None,
+        reserve: float = 0.0,
+        pauses: tuple[KnownPause, ...] = (),
     ) -> None:
         self.problem, self.clock, self.reserve = problem, clock, reserve
         #: True when some agent's travel is left out of the model (too many tasks for a circuit).
@@ -400,7 +431,7 @@ class _Model:
         self.task_ids = [t.id for t in problem.open_tasks()]
         self.running = {r.task: r for r in problem.running}
         self.ready = {a: ms(r) for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
-        horizon = self.horizon = self._horizon(lb)
+        horizon = self.horizon = self._horizon(lb) + sum(ms(p.seconds) for p in pauses)
         now = ms(problem.now)
         self.start = {t: m.new_int_var(now, horizon, f"s[{t}]") for t in self.task_ids}
         self.end = {t: m.new_int_var(now, horizon, f"e[{t}]") for t in self.task_ids}
@@ -410,15 +441,24 @@ class _Model:
         self.dur: dict[tuple[str, str], int] = {}
         #: ms the agent is held: the duration minus an unattended process (0 once released)
         self.held: dict[tuple[str, str], int] = {}
+        #: A known pause's ms on (task, agent): its seconds x "this is the agent's k-th task".
+        self.kth: dict[tuple[str, str], cp_model.IntVar] = {}
+        self.pause_ms: dict[tuple[str, str], int] = {}
+        #: Per agent with a circuit: its arcs (from task or None = start, to task, literal).
+        self.chains: dict[str, list[tuple[str | None, str | None, Any]]] = {}
+        self.paused = {p.agent for p in pauses}
+        self._pause_literals(pauses)
         self._add_tasks()
         for a, b in problem.open_deps():
             m.add(self.end[a] <= self.start[b])
         self._add_travel(self.ready)
+        self._rank_pauses(pauses)
         self.makespan = m.new_int_var(max(now, ms(lb) - 1), horizon, "makespan")
         for t in self.task_ids:
             m.add(self.makespan >= self.end[t])
         self._add_load_cuts(self.running)
-        self.twins = identical_agents(problem)
+        paused = {p.agent for p in pauses}
+        self.twins = [g for g in identical_agents(problem) if not paused & set(g)]
         self._break_symmetry()
         self._hint(hint)
 
@@ -483,7 +523,10 @@ class _Model:
                     continue
                 d = ms(running[tid].remaining) if tid in running else ms(seconds)
                 lit = m.new_bool_var(f"x[{tid},{agent}]")
-                iv = m.new_optional_interval_var(self.start[tid], d, self.end[tid], lit, f"i[{tid},{agent}]")
+                extra = self._extra(tid, agent)
+                iv = m.new_optional_interval_var(
+                    self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
+                )
                 self.x[tid, agent], self.dur[tid, agent], lits[agent] = lit, d, lit
                 now = ms(self.problem.now)
                 release = self.problem.released_at(tid, agent, self.problem.now)
@@ -492,11 +535,7 @@ class _Model:
                 if held == d:
                     per_agent[agent].append(iv)
                 elif held > 0:  # an unattended process holds its agent for the start only
-                    per_agent[agent].append(
-                        m.new_optional_fixed_size_interval_var(
-                            self.start[tid], held, lit, f"h[{tid},{agent}]"
-                        )
-                    )
+                    per_agent[agent].append(self._held_interval(tid, agent, held, lit))
                 for res in task.resources:
                     per_resource.setdefault(res, []).append(iv)
                 if tid not in running:
@@ -508,6 +547,50 @@ class _Model:
         for intervals in (*per_agent.values(), *per_resource.values()):
             if len(intervals) > 1:
                 m.add_no_overlap(intervals)
+
+    def _pause_literals(self, pauses: tuple[KnownPause, ...]) -> None:
+        """kth[t, p]: task t is person p's k-th new task, so it takes p's pause longer."""
+        for pause in pauses:
+            for task in self.problem.open_tasks():
+                if task.id not in self.running and pause.agent in task.duration and pause.agent in self.ready:
+                    key = (task.id, pause.agent)
+                    self.kth[key] = self.model.new_bool_var(f"kth[{task.id},{pause.agent}]")
+                    self.pause_ms[key] = ms(pause.seconds)
+
+    def _extra(self, task: str, agent: str) -> Any:
+        """The known pause's ms on `task` for `agent` (0, or seconds x its k-th literal)."""
+        key = (task, agent)
+        return self.pause_ms[key] * self.kth[key] if key in self.kth else 0
+
+    def _rank_pauses(self, pauses: tuple[KnownPause, ...]) -> None:
+        """kth[t, p] holds exactly when p does t with exactly k of p's new tasks before it:
+        the rank follows the arcs of p's circuit (first task rank 0, each arc + 1)."""
+        m = self.model
+        for pause in pauses:
+            chain = self.chains.get(pause.agent)
+            mine = [t for t in self.task_ids if (t, pause.agent) in self.kth]
+            if chain is None:  # no circuit (too many tasks): the pause is not modelled
+                for t in mine:
+                    m.add(self.kth[t, pause.agent] == 0)
+                continue
+            rank = {t: m.new_int_var(0, len(mine), f"rank[{pause.agent},{t}]") for t in mine}
+            for a, b, lit in chain:  # a running task (no rank) is not a new one: next is rank 0
+                if b in rank:
+                    m.add(rank[b] == (rank[a] + 1 if a in rank else 0)).only_enforce_if(lit)
+            for t in mine:
+                xt, kth = self.x[t, pause.agent], self.kth[t, pause.agent]
+                m.add_implication(kth, xt)
+                m.add(rank[t] == pause.index).only_enforce_if(kth)
+                m.add(rank[t] != pause.index).only_enforce_if([xt, kth.negated()])
+
+    def _held_interval(self, tid: str, agent: str, held: int, lit: Any) -> cp_model.IntervalVar:
+        """The part of `tid` that holds `agent` (its start), a known pause included."""
+        m, extra = self.model, self._extra(tid, agent)
+        if isinstance(extra, int):
+            return m.new_optional_fixed_size_interval_var(self.start[tid], held, lit, f"h[{tid},{agent}]")
+        free = m.new_int_var(0, self.horizon, f"free[{tid},{agent}]")
+        m.add(free == self.start[tid] + held + extra)
+        return m.new_optional_interval_var(self.start[tid], held + extra, free, lit, f"h[{tid},{agent}]")
 
     def _add_load_cuts(self, running: dict[str, RunningTask]) -> None:
         """Redundant per-agent cut (helps on large instances): an agent that takes any new
@@ -537,7 +620,7 @@ class _Model:
         running = {r.task: r for r in p.running}
         closure = None
         for agent in ready:
-            if not p.has_travel(agent):
+            if not p.has_travel(agent) and agent not in self.paused:  # a known pause needs its order
                 continue
             mine = [
                 t
@@ -553,6 +636,7 @@ class _Model:
             if closure is None:
                 closure = nx.transitive_closure_dag(p.open_graph())
             node = {t: i + 1 for i, t in enumerate(mine)}
+            chain = self.chains[agent] = []
             empty = m.new_bool_var(f"empty[{agent}]")
             arcs: list[tuple[int, int, Any]] = [(0, 0, empty)]
             for t in mine:
@@ -562,6 +646,7 @@ class _Model:
                 first = m.new_bool_var(f"first[{agent},{t}]")
                 last = m.new_bool_var(f"last[{agent},{t}]")
                 arcs += [(0, node[t], first), (node[t], 0, last)]
+                chain.append((None, t, first))
                 travel = ms(p.travel_time(agent, None, p.task(t).start_location))
                 if t in running:
                     m.add(first == 1)
@@ -574,11 +659,12 @@ class _Model:
                         continue
                     lit = m.new_bool_var(f"arc[{agent},{a},{b}]")
                     arcs.append((node[a], node[b], lit))
+                    chain.append((a, b, lit))
                     gap = ms(p.travel_time(agent, p.task(a).end_location, p.task(b).start_location))
                     free = (
                         self.end[a]
                         if self.held[a, agent] == self.dur[a, agent]
-                        else self.start[a] + self.held[a, agent]
+                        else self.start[a] + self.held[a, agent] + self._extra(a, agent)
                     )
                     m.add(self.start[b] >= free + gap).only_enforce_if(lit)
                     if a in running:  # the move after a running task waits for the agent's ready time
