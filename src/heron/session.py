@@ -662,6 +662,13 @@ class Session:
             return self.problem.task(task).end_location
         return None
 
+    def world_after_running(self) -> World:
+        """The world as the running tasks will leave it: where a new goal is planned from."""
+        world = self.world.copy()
+        for ex in self.running.values():
+            world.finish(self.graph.get(ex.task))
+        return world
+
     def _merge(self, new: TaskGraph) -> TaskGraph:
         """The new goal planned from the state the running tasks leave: done stays done.
 
@@ -672,10 +679,8 @@ class Session:
         """
         from heron.decompose.planner import plan_goal
 
-        world = self.world.copy()
+        world = self.world_after_running()
         running = [e.task for e in self.running.values()]
-        for task in running:
-            world.finish(self.graph.get(task))
         assert new.goal is not None
         remaining = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
         kept = [t for t in self.graph.tasks if t.id in self.done or t.id in running]

@@ -121,6 +121,7 @@ class Console:
     team: Team | None
     solvers: Solvers | None
     archive_after: float
+    planners: Solvers | None = None
     sessions: dict[str, LiveSession] = field(default_factory=dict)
     #: Stored sessions that could not be rebuilt, with the reason.
     broken: dict[str, str] = field(default_factory=dict)
@@ -129,7 +130,14 @@ class Console:
         run_speed = spec.get("speed", self.speed)
         robot = self.executor or SimulatedRobot(run_speed)
         return LiveSession(
-            sid, spec, created, self.store, speed=run_speed, executor=robot, solvers=self.solvers
+            sid,
+            spec,
+            created,
+            self.store,
+            speed=run_speed,
+            executor=robot,
+            solvers=self.solvers,
+            planners=self.planners,
         )
 
     def rebuild(self) -> None:
@@ -205,8 +213,9 @@ def create_app(
     is the address it is bound to (loopback: Host allow-list); finished sessions are
     archived `archive_after` seconds after they end (default HERON_ARCHIVE_AFTER)."""
     solvers = Solvers(workers) if workers != 0 else None
+    planners = Solvers(1) if workers != 0 else None  # started by the first goal change
     after = archive_after if archive_after is not None else archive_seconds()
-    console = Console(EventStore(db), speed, executor, team, solvers, after)
+    console = Console(EventStore(db), speed, executor, team, solvers, after, planners=planners)
     background: set[asyncio.Task] = set()
 
     @asynccontextmanager
@@ -218,8 +227,9 @@ def create_app(
         background.add(task)
         yield
         task.cancel()
-        if solvers is not None:
-            solvers.close()
+        for pool in (solvers, planners):
+            if pool is not None:
+                pool.close()
         console.store.close()  # what is queued reaches the disk
 
     app = FastAPI(

@@ -23,16 +23,21 @@ import asyncio
 import contextlib
 import functools
 import json
+import logging
 import os
 import signal
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 from heron.agents import Team, default_team
 from heron.api import decompose, resolve_scene
+from heron.decompose import Decomposer
+from heron.decompose.planner import plan_goal, record_plans, recorded_plans, remember
 from heron.decompose.recipes import parse_goal, recipes
 from heron.errors import HeronError, SessionError
 from heron.events import Done, Event, EventError, InputEvent, StepReplan, Utterance, parse_input
@@ -40,11 +45,16 @@ from heron.executors import ExecutionResult, RobotExecutor
 from heron.executors.simulated import SimulatedRobot
 from heron.grounding import ground_graph
 from heron.problem import Entry, Problem, Schedule
+from heron.scene import Scene
 from heron.server.scenes import console_scene
 from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
 from heron.session import Session, SessionConfig, solve_for
+from heron.tasks import GoalSpec, TaskGraph
+from heron.world import World
 
+log = logging.getLogger(__name__)
+T = TypeVar("T")
 MAX_UTTERANCE = 300
 #: How much lower the solver workers' CPU priority is than the server's (reads first).
 WORKER_NICENESS = 5
@@ -84,6 +94,25 @@ def _worker_init(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+def plan_goal_change(
+    decomposer: Decomposer, scene: Scene, text: str, current: GoalSpec | None, world: World
+) -> dict[str, TaskGraph]:
+    """In a worker: the task planner's runs a goal change needs (the instruction decomposed,
+    its goal planned from `world`), for the server to `remember`; {} if it cannot be planned
+    (the server's own check then says why). The planner's Python (PDDL in and out) would
+    otherwise hold the server's interpreter for up to a second."""
+    record_plans()
+    try:
+        new = decomposer.decompose(text, scene, current=current)
+        if new.goal is not None:
+            plan_goal(new.goal, scene, world=world, allow_empty=True)
+    except HeronError:
+        return {}
+    finally:
+        plans = recorded_plans()
+    return plans
+
+
 def _warm() -> int:
     """Run in each worker once, so the first real solve does not pay for the imports."""
     return os.getpid()
@@ -107,12 +136,16 @@ class Solvers:
             f.result()
 
     async def solve(self, config: SessionConfig, problem: Problem, hint: Schedule | None) -> Schedule:
+        return await self.run(solve_for, config, problem, hint)
+
+    async def run(self, fn: Callable[..., T], *args: Any) -> T:
+        """`fn(*args)` in a worker process."""
         loop = asyncio.get_running_loop()
         try:
-            return await loop.run_in_executor(self._get(), solve_for, config, problem, hint)
+            return await loop.run_in_executor(self._get(), fn, *args)
         except BrokenProcessPool:  # a worker died (killed, out of memory): start afresh, once
             self._pool = None
-            return await loop.run_in_executor(self._get(), solve_for, config, problem, hint)
+            return await loop.run_in_executor(self._get(), fn, *args)
 
     def close(self) -> None:
         if self._pool is not None:
@@ -191,6 +224,8 @@ class LiveSession:
     speed: float = 1.0
     executor: RobotExecutor | None = None
     solvers: Solvers | None = None
+    #: A worker of its own for the task planner's runs of goal changes (never behind solves).
+    planners: Solvers | None = None
     session: Session = field(init=False)
     version: int = 0
     #: Events of this session in the store, and how many the latest snapshot covers.
@@ -466,6 +501,8 @@ class LiveSession:
             h = self.human()
             if event["type"] in PERSONAL:
                 event["agent"] = h
+            if event["type"] == "utterance":
+                await self._plan_elsewhere(str(event.get("text") or ""))
             if event["type"] == "task_done":
                 ex = self.session.running.get(h)
                 if event.get("task") is None and ex is not None:
@@ -483,6 +520,19 @@ class LiveSession:
         if wait:
             await self._planned(gen)
         return self.snapshot()
+
+    async def _plan_elsewhere(self, text: str) -> None:
+        """(Holding the lock.) Run the task planner for a goal change in a worker and keep its
+        plans here, so checking and applying the instruction are look-ups. Plans are keyed by
+        the exact state, so one made for a state that has moved on is just not used."""
+        s = self.session
+        if self.planners is None or not text.strip() or len(text) > MAX_UTTERANCE:
+            return
+        try:
+            args = (s.decomposer, s.scene, text.strip(), s.graph.goal, s.world_after_running())
+            remember(await self.planners.run(plan_goal_change, *args))
+        except Exception as exc:  # e.g. a decomposer that cannot be sent to a process
+            log.info("goal change planned in the server instead (%s: %s)", type(exc).__name__, exc)
 
     def _advance_locked(self) -> None:
         """`tick` for a holder of the lock: bring the plan to now before a new event."""
