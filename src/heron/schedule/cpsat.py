@@ -58,6 +58,7 @@ MEDIUM_SEARCH_SHARE = 0.1
 #: models; and list schedules per second times tasks (deterministic mode; 100 tasks: about
 #: 2.5 ms each on an idle core, 2026).
 RANDOM_SHARE = 0.5
+CLIMB_TASKS_PER_AGENT = 8
 GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
@@ -194,7 +195,7 @@ class CpSatScheduler:
         fits in it, or a number of them (deterministic mode)."""
         best, one = plain
         tasks = len(problem.open_tasks())
-        share = self._random_share(tasks)
+        share = self._random_share(tasks, len(free_from(problem)))
         if not share or (not self.deterministic and share * clock.left() <= 6 * one):
             return best
         if self.deterministic:
@@ -323,10 +324,14 @@ class CpSatScheduler:
     def _search_share(self, problem: Problem) -> float:
         return self._search_share_of(len(problem.open_tasks()))
 
-    def _random_share(self, tasks: int) -> float:
-        """Medium models only: above MEDIUM_TASKS the assignment search does better with
-        that time (200 x 5 at 2 s: 3.2 % gap without, 3.6 % with 30 %, 2026)."""
-        return self.random_share if tasks <= MEDIUM_TASKS else 0.0
+    def _random_share(self, tasks: int, agents: int) -> float:
+        """Medium models with CLIMB_TASKS_PER_AGENT or more tasks per usable agent only:
+        above MEDIUM_TASKS the assignment search does better with that time (200 x 5 at
+        2 s: 3.2 % gap without, 3.6 % with 30 %), and with fewer tasks per agent CP-SAT
+        needs all of it (50 x 10 at 1 s: proven optimal without, 121.02 for 112.97 with
+        the climb at load 6-8, 2026)."""
+        many = tasks >= CLIMB_TASKS_PER_AGENT * max(1, agents)
+        return self.random_share if tasks <= MEDIUM_TASKS and many else 0.0
 
     def _search_share_of(self, tasks: int) -> float:
         """Medium models (up to MEDIUM_TASKS) leave most of the time to CP-SAT."""
