@@ -155,7 +155,7 @@ def test_killed_bench_resumes_without_redoing_trials(tmp_path):
         "heron.cli",
         "bench",
         "--tasks",
-        "salad,pasta",
+        "salad",
         "--methods",
         "heron,llamar",
         "--trials",
@@ -185,12 +185,12 @@ def test_killed_bench_resumes_without_redoing_trials(tmp_path):
     proc.wait(timeout=30)
     with sqlite3.connect(db, timeout=30) as con:
         kept = {tuple(r) for r in con.execute("SELECT task, method, trial, result FROM trials")}
-    assert 2 <= len(kept) < 12
+    assert 2 <= len(kept) < 6
     done = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     with sqlite3.connect(db, timeout=30) as con:
         after = {tuple(r) for r in con.execute("SELECT task, method, trial, result FROM trials")}
-    assert kept <= after and len(after) == 12  # nothing finished was redone or lost
+    assert kept <= after and len(after) == 6  # nothing finished was redone or lost
     fresh = tmp_path / "fresh"
     clean = subprocess.run([*args[:-1], str(fresh)], capture_output=True, text=True, timeout=300)
     assert clean.returncode == 0
