@@ -101,8 +101,11 @@ class CpSatScheduler:
     balance_weight: int = 1
     switch_weight: int = 1
     secondary_share: float = 0.3
-    #: Share of the time limit for the assignment search on large models (above SMALL_TASKS).
-    search_share: float = 0.4
+    #: Share of the time left for the assignment search on large models (above SMALL_TASKS;
+    #: MEDIUM_SEARCH_SHARE up to MEDIUM_TASKS). Within 2 s CP-SAT found no schedule of its
+    #: own at 200 tasks and more, so most of the time goes to the search (2 s, load 8: 500 x 5
+    #: gap 2.2 -> 1.8 %, 2,000 x 5 9.9 -> 0.1 % with 0.4 -> 0.7, 2026).
+    search_share: float = 0.7
     #: Share of the time left for randomized list schedules on large models.
     random_share: float = RANDOM_SHARE
     #: Bound the search by CP-SAT's deterministic time instead of the clock, so the same
@@ -680,6 +683,7 @@ class _Model:
         """Hint `hint`'s starts and agents (`check`: stop if the build's clock runs out)."""
         hint = canonical(hint, self.twins, [t for t in self.task_ids if t not in self.running])
         by_task = {e.task: e for e in hint}
+        ends: list[int] = []
         for n, tid in enumerate(self.task_ids):
             if check and n % 64 == 0:
                 self._check_clock()
@@ -687,8 +691,13 @@ class _Model:
             if e is None:
                 continue
             self.model.add_hint(self.start[tid], ms(e.start))
+            if (d := self.dur.get((tid, e.agent))) is not None:  # a hint from an older plan may not fit
+                self.model.add_hint(self.end[tid], ms(e.start) + d)
+                ends.append(ms(e.start) + d)
             for agent, lit in self.options[tid].items():
                 self.model.add_hint(lit, int(agent == e.agent))
+        if self.task_ids and len(ends) == len(self.task_ids):  # the makespan too
+            self.model.add_hint(self.makespan, max(ends))
 
     def minimise_makespan(self) -> None:
         self.model.minimize(self.makespan)

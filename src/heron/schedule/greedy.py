@@ -55,12 +55,15 @@ def greedy_entries(
     `factors[task]` stretches the task's chain length (its priority), for
     `randomized_greedy`.
     """
-    placed = _list_schedule(problem, _Graph.of(problem), fifo, preference, slack, factors)
-    return [_entry(*p) for p in placed]
+    return to_entries(_list_schedule(problem, _Graph.of(problem), fifo, preference, slack, factors))
 
 
-def _entry(tid: str, agent: str, start: float, end: float, travel: float) -> Entry:
-    return Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3), travel=round(travel, 3))
+def to_entries(placed: list[Placed]) -> list[Entry]:
+    """The Entry models of a list schedule's tuples (times rounded to ms)."""
+    return [
+        Entry(task=tid, agent=agent, start=round(start, 3), end=round(end, 3), travel=round(travel, 3))
+        for tid, agent, start, end, travel in placed
+    ]
 
 
 @dataclass(frozen=True)
@@ -143,7 +146,7 @@ def _list_schedule(
     return placed
 
 
-def _span(problem: Problem, placed: list[Placed]) -> float:
+def placed_span(problem: Problem, placed: list[Placed]) -> float:
     """The makespan of `placed` as its entries will have it (ends rounded to ms)."""
     return max([problem.now, *(round(p[3], 3) for p in placed)])
 
@@ -245,7 +248,7 @@ def randomized_greedy(
     def start(slack: float) -> tuple[float, dict[str, float], float, list[Placed]]:
         factors = dict(zip(ids, (1.0 + NOISE * rng.random(len(ids))).tolist(), strict=True))
         placed = _list_schedule(problem, graph, False, preference, slack, factors)
-        return _span(problem, placed), factors, slack, placed
+        return placed_span(problem, placed), factors, slack, placed
 
     starts = [start(slack) for slack in slacks[: max(1, budget or len(slacks))]]
     done = len(starts)
@@ -264,9 +267,9 @@ def randomized_greedy(
             trial[ids[j]] *= math.exp(CLIMB_SIGMA * z)
         placed = _list_schedule(problem, graph, False, preference, slack, trial)
         done += 1
-        if _span(problem, placed) <= span:
-            moved = done if _span(problem, placed) < span else moved
-            here = (_span(problem, placed), trial, slack, placed)
+        if placed_span(problem, placed) <= span:
+            moved = done if placed_span(problem, placed) < span else moved
+            here = (placed_span(problem, placed), trial, slack, placed)
         if here[0] < best[0]:
             best, gained = here, done
-    return [_entry(*p) for p in best[3]]
+    return to_entries(best[3])

@@ -14,12 +14,15 @@ from __future__ import annotations
 import heapq
 import time
 from collections import deque
+from collections.abc import Iterable
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
 
 from heron.problem import Entry, Problem
-from heron.schedule.common import assignment_lp, span_of
+from heron.schedule.common import assignment_lp
+from heron.schedule.greedy import Placed, placed_span, to_entries
 
 #: LP variants whose rounded assignments seed the search: (phases, prefix order).
 STARTS: tuple[tuple[int, str], ...] = ((1, "head"), (5, "head"), (10, "head"), (10, "tail"), (20, "tail"))
@@ -34,24 +37,44 @@ def dispatch(problem: Problem, agent_of: dict[str, str]) -> list[Entry]:
     starts the one with the longest chain after it (assigned durations). Travel from
     the agent's previous task, resources, ready times and running tasks are respected.
     """
+    return to_entries(_dispatch(problem, _Dag.of(problem, agent_of), agent_of))
+
+
+@dataclass(frozen=True)
+class _Dag:
+    """The dependencies among a set of tasks, as lists (built once per search)."""
+
+    successors: dict[str, list[str]]
+    indegree: dict[str, int]
+    order: list[str]  # topological
+
+    @classmethod
+    def of(cls, problem: Problem, tasks: Iterable[str]) -> _Dag:
+        g = nx.DiGraph()
+        g.add_nodes_from(tasks)
+        g.add_edges_from(problem.open_deps())
+        return cls(
+            {t: list(g.successors(t)) for t in g},
+            {t: g.in_degree(t) for t in g},
+            list(nx.topological_sort(g)),
+        )
+
+
+def _dispatch(problem: Problem, dag: _Dag, agent_of: dict[str, str]) -> list[Placed]:
+    """`dispatch` as tuples (building the Entry models was a third of a move)."""
     running = {r.task: r for r in problem.running}
-    g = nx.DiGraph()
-    g.add_nodes_from(agent_of)
-    g.add_edges_from(problem.open_deps())
-    tail = _assigned_tails(problem, g, agent_of)
+    tail = _assigned_tails(problem, dag, agent_of)
     free = {a: r for a in problem.agent_ids() if (r := problem.ready_time(a)) is not None}
     where: dict[str, str | None] = dict.fromkeys(free)
     resource_free, release = dict[str, float](), dict[str, float]()  # free from / released at
-    indegree = {t: g.in_degree(t) for t in g}
+    indegree = dict(dag.indegree)
     events: list[tuple[float, str]] = []  # (end, task) of started tasks
-    entries: list[Entry] = []
+    entries: list[Placed] = []
 
     def start(tid: str, agent: str, begin: float, length: float, travel: float) -> None:
         task = problem.task(tid)
         end = begin + length
-        entries.append(
-            Entry(task=tid, agent=agent, start=round(begin, 3), end=round(end, 3), travel=round(travel, 3))
-        )
+        entries.append((tid, agent, begin, end, travel))
         free[agent], where[agent] = max(free[agent], end), task.end_location
         for r in task.resources:
             resource_free[r] = max(resource_free.get(r, 0.0), end)
@@ -77,7 +100,7 @@ def dispatch(problem: Problem, agent_of: dict[str, str]) -> list[Entry]:
                 best = (begin, -tail[tid], tid, agent, travel)
         if best is None or (events and events[0][0] <= best[0]):
             end, done = heapq.heappop(events)
-            for s in g.successors(done):
+            for s in dag.successors[done]:
                 indegree[s] -= 1
                 if indegree[s] == 0:
                     release[s] = end
@@ -89,13 +112,13 @@ def dispatch(problem: Problem, agent_of: dict[str, str]) -> list[Entry]:
     return entries
 
 
-def _assigned_tails(problem: Problem, g: nx.DiGraph, agent_of: dict[str, str]) -> dict[str, float]:
+def _assigned_tails(problem: Problem, dag: _Dag, agent_of: dict[str, str]) -> dict[str, float]:
     """Per task: its assigned duration plus the longest such chain after it."""
     running = {r.task: r for r in problem.running}
     tail: dict[str, float] = {}
-    for t in reversed(list(nx.topological_sort(g))):
+    for t in reversed(dag.order):
         own = running[t].remaining if t in running else problem.task(t).duration[agent_of[t]]
-        tail[t] = own + max((tail[s] for s in g.successors(t)), default=0.0)
+        tail[t] = own + max((tail[s] for s in dag.successors[t]), default=0.0)
     return tail
 
 
@@ -141,14 +164,15 @@ class _Waiting:
 
 def _best_start(
     problem: Problem,
+    dag: _Dag,
     options: dict[str, list[str]],
     seconds: float | None,
     t0: float,
     preference: dict[tuple[str, str], float] | None,
     lp_cost: float,
-) -> tuple[float, dict[str, str], list[Entry]]:
+) -> tuple[float, dict[str, str], list[Placed]]:
     """The shortest dispatch of the rounded LP assignments of STARTS, as many as fit."""
-    best: tuple[float, dict[str, str], list[Entry]] | None = None
+    best: tuple[float, dict[str, str], list[Placed]] | None = None
     one = 0.0  # how long the last start took: another starts only if it fits
     for k, (phases, by) in enumerate(STARTS):
         began = time.perf_counter()
@@ -160,9 +184,9 @@ def _best_start(
         else:
             x = assignment_lp(problem, phases=phases, by=by, seconds=left)[1]  # type: ignore[arg-type]
         agent_of = {t: max(opts, key=lambda a, t=t: x.get((t, a), 0.0)) for t, opts in options.items()}  # type: ignore[misc]
-        entries = dispatch(problem, agent_of)
-        if best is None or span_of(problem, entries) < best[0]:
-            best = (span_of(problem, entries), agent_of, entries)
+        entries = _dispatch(problem, dag, agent_of)
+        if best is None or placed_span(problem, entries) < best[0]:
+            best = (placed_span(problem, entries), agent_of, entries)
         one = time.perf_counter() - began
     assert best is not None
     return best
@@ -190,7 +214,8 @@ def search_assignment(
         t.id: [running[t.id]] if t.id in running else [a for a in t.duration if a in usable]
         for t in problem.open_tasks()
     }
-    span, agent_of, entries = _best_start(problem, options, seconds, t0, preference, lp_cost)
+    dag = _Dag.of(problem, options)
+    span, agent_of, entries = _best_start(problem, dag, options, seconds, t0, preference, lp_cost)
     movable = [t for t, opts in options.items() if len(opts) > 1]
     rng = np.random.default_rng(seed)
     last = 0.0  # how long the last move took: another is tried only if it fits
@@ -200,8 +225,8 @@ def search_assignment(
             break
         if rng.random() < LATE_SHARE:
             finish: dict[str, float] = {}
-            for e in entries:
-                finish[e.agent] = max(finish.get(e.agent, 0.0), e.end)
+            for _, agent, _, end, _ in entries:
+                finish[agent] = max(finish.get(agent, 0.0), round(end, 3))
             late = max(finish, key=finish.__getitem__)
             pool = [t for t in movable if agent_of[t] == late] or movable
         else:
@@ -209,9 +234,9 @@ def search_assignment(
         tid = pool[int(rng.integers(len(pool)))]
         others = [a for a in options[tid] if a != agent_of[tid]]
         candidate = {**agent_of, tid: others[int(rng.integers(len(others)))]}
-        tried = dispatch(problem, candidate)
+        tried = _dispatch(problem, dag, candidate)
         last = time.perf_counter() - began
-        tried_span = span_of(problem, tried)
+        tried_span = placed_span(problem, tried)
         if tried_span <= span:
             span, agent_of, entries = tried_span, candidate, tried
-    return entries
+    return to_entries(entries)
