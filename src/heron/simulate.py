@@ -484,7 +484,8 @@ def oracle_trial(
     if not pauses:
         return _trial(graph, scene, config, method, setup)
     known = [[person, k, seconds] for person, (k, seconds) in sorted(pauses.items())]
-    static = config.replace(replan_on=(), solver="cpsat")
+    # one solve a trial, no re-plans: twice the session's budget proves most plans optimal
+    static = config.replace(replan_on=(), solver="cpsat", time_limit=ORACLE_BUDGET * config.time_limit)
 
     def planned(start_from: list[list[Any]]) -> Trial:
         options = {"pauses": known, "start_from": start_from}
@@ -498,6 +499,11 @@ def oracle_trial(
         best = replanned
     again = planned([[e.task, e.agent, e.start] for e in best.session.done.values()])
     return again if _better(again, best) else best
+
+
+#: The known-pauses plan's budget, in multiples of the session's time limit (baking's
+#: 18-task plans with a pause are proven optimal at 1.0-1.6 deterministic seconds).
+ORACLE_BUDGET = 2.0
 
 
 def _better(a: Trial, b: Trial) -> bool:
