@@ -101,6 +101,17 @@ def test_a_task_that_stays_late_replans_at_doubling_overruns_not_every_tick(fp1)
     assert [r.trigger for r in s.replans] == ["initial"] + ["performance"] * 4
 
 
+def test_time_passing_before_anything_is_due_changes_nothing(fp1):
+    """By hand: after the robot's 5 s task the earliest moment anything can move is 10 s
+    (pickup_Tomato's planned end, put_Tomato_in_Bowl's and pickup_Lettuce's planned start)."""
+    s = session(fp1)
+    assert s.quiet_until() == pytest.approx(10.0)
+    plan = s.schedule
+    assert s.advance(9.9) == [] and s.schedule is plan and s.now == pytest.approx(9.9)
+    s.advance(12.5)  # now it moves: the tomato is late (and re-plans, keeping it 1 ms more)
+    assert starts(s)["pickup_Lettuce"] == pytest.approx(12.5, abs=0.01)
+
+
 def test_paused_person_next_task_waits_for_the_pause(fp1):
     s = session(fp1, replan_on=())
     s.finish("human", 10.0)

@@ -339,6 +339,8 @@ class Session:
         """
         self.now = max(self.now, t)
         produced: list[Event] = []
+        if self.now < self.quiet_until():  # nothing is due to move yet (a live server asks often)
+            return produced
         if self.config.retime and "performance" in self.config.replan_on and not self.finished():
             for agent, ex in sorted(self.running.items()):
                 if self.config.learn_online and self._overrun_due(ex):
@@ -347,6 +349,17 @@ class Session:
                     produced.append(event)
         self._retime()
         return produced
+
+    def quiet_until(self) -> float:
+        """Until when time passing alone changes nothing (`advance` would move no task and
+        report no overrun): the earliest planned start of a task not begun, planned end of
+        a running task or process, and end of a pause."""
+        runs = (*self.running.values(), *self.processes.values())
+        started = set(self.done) | {ex.task for ex in runs}
+        times = [e.start for e in self.schedule.entries if e.task not in started]
+        times += [ex.start + ex.planned for ex in runs]
+        times += [until for until in self.paused_until.values() if until > self.now]
+        return min(times, default=math.inf)
 
     def _overrun_due(self, ex: Executed) -> bool:
         """Whether `ex` has overrun its current plan by more than epsilon and by more than

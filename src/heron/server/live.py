@@ -616,12 +616,16 @@ class LiveSession:
             await self._feed(event)
         await self._finish_robot_task(robot)
 
-    async def _finish_robot_task(self, robot: str, resumed: bool = False) -> None:
-        """Hand the task to the executor (the planned seconds; after a restart, what is left
-        of them), then log the robot's task as done or failed."""
+    async def _finish_robot_task(self, robot: str) -> None:
+        """Hand the task to the executor with what is left of its planned seconds (the start
+        was logged a moment ago, or before a restart), then log it as done or failed.
+
+        Counting from the logged start keeps a simulated robot on its plan however long the
+        start took to reach the disk: under load that lag alone made every robot task
+        "late" by more than epsilon, and each one asked for a re-plan."""
         s = self.session
         ex = s.running[robot]
-        seconds = ex.start + ex.planned - self.clock() if resumed else ex.planned
+        seconds = ex.start + ex.planned - self.clock()
         result = await self._execute(robot, ex.task, seconds)
         async with self.lock:
             self._advance_locked()
@@ -661,5 +665,5 @@ class LiveSession:
             self._changed()
         for agent in list(self.session.running):
             if self.session.kind(agent) == "robot":
-                self._spawn(self._finish_robot_task(agent, resumed=True))
+                self._spawn(self._finish_robot_task(agent))
         self.start_robot()
