@@ -683,7 +683,6 @@ class _Model:
         """Hint `hint`'s starts and agents (`check`: stop if the build's clock runs out)."""
         hint = canonical(hint, self.twins, [t for t in self.task_ids if t not in self.running])
         by_task = {e.task: e for e in hint}
-        ends: list[int] = []
         for n, tid in enumerate(self.task_ids):
             if check and n % 64 == 0:
                 self._check_clock()
@@ -691,13 +690,8 @@ class _Model:
             if e is None:
                 continue
             self.model.add_hint(self.start[tid], ms(e.start))
-            if (d := self.dur.get((tid, e.agent))) is not None:  # a hint from an older plan may not fit
-                self.model.add_hint(self.end[tid], ms(e.start) + d)
-                ends.append(ms(e.start) + d)
             for agent, lit in self.options[tid].items():
                 self.model.add_hint(lit, int(agent == e.agent))
-        if self.task_ids and len(ends) == len(self.task_ids):  # the makespan too
-            self.model.add_hint(self.makespan, max(ends))
 
     def minimise_makespan(self) -> None:
         self.model.minimize(self.makespan)
