@@ -24,6 +24,7 @@ import sqlite3
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from dataclasses import replace as dc_replace
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -136,19 +137,27 @@ def train_priors(
 
 
 def _graph(task: str, scene: str, llm: str, cache_path: str | None) -> tuple[TaskGraph, Scene]:
+    if not llm:
+        return _recipe_graph(task, scene)
+    from heron.api import benchmark_task
+    from heron.decompose.llm import LLMDecomposer
+    from heron.llm import LLMClient
+
+    sc = trial_scene(task, scene)
+    cache = SqliteCache(cache_path) if cache_path else None
+    client = LLMClient(model=llm, cache=cache)
+    return LLMDecomposer(model=llm, client=client).decompose(benchmark_task(task)["goal"], sc), sc
+
+
+@cache
+def _recipe_graph(task: str, scene: str) -> tuple[TaskGraph, Scene]:
+    """The kitchen and the recipe's graph of a task: deterministic, so made once a process
+    (both are frozen; every trial of the task shares them)."""
     from heron.api import benchmark_task
     from heron.decompose.recipes import RecipeDecomposer
 
     sc = trial_scene(task, scene)
-    goal = benchmark_task(task)["goal"]
-    if llm:
-        from heron.decompose.llm import LLMDecomposer
-        from heron.llm import LLMClient
-
-        cache = SqliteCache(cache_path) if cache_path else None
-        client = LLMClient(model=llm, cache=cache)
-        return LLMDecomposer(model=llm, client=client).decompose(goal, sc), sc
-    return RecipeDecomposer().decompose(goal, sc), sc
+    return RecipeDecomposer().decompose(benchmark_task(task)["goal"], sc), sc
 
 
 def run_trial(spec: TrialSpec, cache_path: str | None = None, priors: dict | None = None) -> dict:

@@ -112,6 +112,8 @@ class HierarchicalLearner:
     table: dict = field(default_factory=lambda: data_table("duration_priors.yaml"))
     _obs: dict[str, tuple[str, str, float]] = field(default_factory=dict)
     _post: dict[str, Gaussian] | None = None
+    #: factor() answers since the last observation (a re-plan asks for every task and agent)
+    _factors: dict[tuple[str, str], float] = field(default_factory=dict)
 
     @classmethod
     def for_team(cls, team: Team, priors: dict[str, Gaussian] | None = None) -> HierarchicalLearner:
@@ -151,6 +153,7 @@ class HierarchicalLearner:
             return
         self._obs[key] = (agent, verb, math.log(actual / estimate))
         self._post = None
+        self._factors.clear()
 
     def posterior(self) -> dict[str, Gaussian]:
         """Exact Gaussian posterior: precision = prior + X'X / noise^2 over every observation."""
@@ -180,9 +183,11 @@ class HierarchicalLearner:
     def factor(self, agent: str, verb: str) -> float:
         if agent not in self.kinds:
             return 1.0
-        post = self.posterior()
-        logf = sum((post.get(n) or self.prior(n)).mean for n in self.params(agent, verb))
-        return math.exp(logf)
+        if (agent, verb) not in self._factors:
+            post = self.posterior()
+            logf = sum((post.get(n) or self.prior(n)).mean for n in self.params(agent, verb))
+            self._factors[agent, verb] = math.exp(logf)
+        return self._factors[agent, verb]
 
     def counts(self) -> dict[str, int]:
         out: dict[str, int] = {}

@@ -28,6 +28,7 @@ import math
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from graphlib import TopologicalSorter
 from typing import Any, Literal
 
@@ -256,7 +257,7 @@ class Session:
 
     def factor(self, agent: str, task: str) -> float:
         """The learned factor on the estimator's seconds of `task` for `agent`."""
-        verb = SubTask.parse(task).verb
+        verb = verb_of(task)
         learner: DurationLearner = self.learner  # type: ignore[assignment]
         if self.config.learn_online:
             return learner.factor(agent, verb)
@@ -287,7 +288,7 @@ class Session:
         if not attended:
             actual = max(0.0, actual - min(ptask.unattended, actual))
         if base > 0:
-            self.learner.observe(task, agent, SubTask.parse(task).verb, base, actual)
+            self.learner.observe(task, agent, verb_of(task), base, actual)
 
     def finished(self) -> bool:
         """Every task of the current goal is done and no question is open (or the session stopped)."""
@@ -1052,6 +1053,12 @@ def solve_for(config: SessionConfig, problem: Problem, hint: Schedule | None) ->
 
 
 KINDS = ("human", "robot")
+
+
+@lru_cache(maxsize=4096)
+def verb_of(task: str) -> str:
+    """The verb of a sub-task id (parsed once: every re-plan asks for each task's factor)."""
+    return SubTask.parse(task).verb
 
 
 def _ratio(a: float, b: float) -> float:

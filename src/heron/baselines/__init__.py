@@ -78,7 +78,9 @@ METHODS: dict[str, Method] = {
     ),
     "llamar": Method(
         "llamar",
-        SessionConfig(solver="greedy", replan_on=("goal_change", "decline")),
+        SessionConfig(
+            solver="greedy", solver_options={"lp_bound": False}, replan_on=("goal_change", "decline")
+        ),
         step_replan=True,
         knows="physics estimates, learned durations (online and stored)",
         replans="after every step, and on a goal change",
@@ -95,7 +97,7 @@ METHODS: dict[str, Method] = {
     ),
     "heron-wo-milp": Method(
         "heron-wo-milp",
-        SessionConfig(solver="fifo"),
+        SessionConfig(solver="fifo", solver_options={"lp_bound": False}),
         knows="as HERON",
         replans="as HERON",
         description="FIFO scheduling instead of the optimiser",

@@ -15,6 +15,7 @@ timer ends the process) is free while the pot boils; the appliance stays held.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,6 +72,11 @@ class _Place:
     base_distance: float  # floor distance from the standing point to the object
 
 
+#: Estimates already made in this process, by (scene object, work area, graph, team).
+_ESTIMATES: OrderedDict[tuple, tuple[Scene, Estimate]] = OrderedDict()
+_ESTIMATES_SIZE = 128
+
+
 @dataclass
 class PhysicsEstimator:
     """Deterministic physics estimates; `work_area` overrides the default CounterTop."""
@@ -79,6 +85,22 @@ class PhysicsEstimator:
     tables: dict[str, Any] = field(default_factory=lambda: data_table("physics.yaml"))
 
     def estimate(self, graph: TaskGraph, scene: Scene, team: Team) -> Estimate:
+        """The estimate (remembered per process for the default tables: a benchmark asks for
+        the same graph, kitchen and team in every trial, twice: planner and ground truth)."""
+        if self.tables is not data_table("physics.yaml"):
+            return self._estimate(graph, scene, team)
+        key = (id(scene), self.work_area, graph.model_dump_json(), team.model_dump_json())
+        hit = _ESTIMATES.get(key)
+        if hit is not None and hit[0] is scene:
+            _ESTIMATES.move_to_end(key)
+            return hit[1]
+        est = self._estimate(graph, scene, team)
+        _ESTIMATES[key] = (scene, est)
+        while len(_ESTIMATES) > _ESTIMATES_SIZE:
+            _ESTIMATES.popitem(last=False)
+        return est
+
+    def _estimate(self, graph: TaskGraph, scene: Scene, team: Team) -> Estimate:
         grid = nav_grid(scene)
         wa = scene.get(self.work_area) if self.work_area else default_work_area(scene)
         grounding = ground_graph(graph, scene, wa.id)

@@ -24,6 +24,9 @@ from heron.schedule.common import Clock, feasible, infeasibility_reason, infeasi
 @dataclass
 class GreedyScheduler:
     fifo: bool = False
+    #: Bound the answer with the assignment LP too (False: the cheap bounds only; a loop
+    #: that re-plans after every step needs the schedule, not a tighter bound on it).
+    lp_bound: bool = True
 
     @property
     def name(self) -> str:
@@ -36,7 +39,7 @@ class GreedyScheduler:
             return infeasible(problem, self.name, reason)
         entries = greedy_entries(problem, fifo=self.fifo)
         left = time_limit - (time.perf_counter() - t0)  # the LP bound gets half of what is left
-        bound = lower_bound(problem, lp=left > 0.01, lp_seconds=0.5 * left)
+        bound = lower_bound(problem, lp=self.lp_bound and left > 0.01, lp_seconds=0.5 * left)
         return feasible(problem, entries, self.name, t0, bound=bound)
 
 
