@@ -318,6 +318,12 @@ def _session_routes(app: FastAPI, console: Console) -> None:
         except Rejected as exc:
             raise HTTPException(exc.status, str(exc)) from None
 
+    _stream_route(app, console)
+
+
+def _stream_route(app: FastAPI, console: Console) -> None:
+    """A session's states as server-sent events, one each time it changes (keep-alives between)."""
+
     @app.get("/api/sessions/{sid}/stream")
     async def stream(sid: str, request: Request) -> StreamingResponse:
         live = console.get(sid)
