@@ -24,6 +24,7 @@ import asyncio
 import contextlib
 import json
 import os
+import resource
 import socket
 import statistics
 import subprocess
@@ -175,6 +176,12 @@ def pct(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=100, method="inclusive")[int(q) - 1]
 
 
+def children_cpu() -> float:
+    """CPU seconds of the ended child processes (the server, with its workers) so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def measure(sessions: int, speed: float, timeout: float) -> tuple[int, Latencies, float]:
     """Serve at `speed`, drive `sessions` people at once; (finished, latencies, wall seconds)."""
     port = free_port()
@@ -250,8 +257,9 @@ def main() -> None:
         table.add_column(col)
     notes = []
     for speed in (float(v) for v in args.speeds.split(",")):
-        load = os.getloadavg()[0]
+        load, cpu = os.getloadavg()[0], children_cpu()
         finished, lat, wall = measure(args.sessions, speed, args.timeout)
+        cpu = children_cpu() - cpu
         new = "<= 100 ms" if speed <= 10 else "-"
         rows = (
             ("event -> answer (re-timed plan)", lat.answer, new),
@@ -260,6 +268,7 @@ def main() -> None:
         )
         notes.append(
             f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
+            f"server CPU (with its workers) {cpu:.1f} s; "
             f"re-plans by trigger {dict(lat.triggers.most_common())}; "
             f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; answer p50/max ms by event: "
             + ", ".join(
