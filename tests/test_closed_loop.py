@@ -274,3 +274,18 @@ def test_a_goal_change_keeps_new_steps_waiting_for_what_a_running_step_brings(ru
         entry = next(e for e in s.schedule.entries if e.task == task)
         running_end = next(e.end for e in s.schedule.entries if e.task == running[-1])
         assert entry.start >= running_end - 1e-9
+
+
+def test_a_goal_change_plans_no_detour():
+    """Pasta -> 'also add a potato' after the pasta is fetched: the re-plan puts it in the
+    pot; Fast Downward's satisficing plan first put it in the bowl and fetched it again
+    (two needless steps before the 122 s boil, 38 s more on a 2h2r trial)."""
+    graph, scene = graph_for("pasta")
+    s = Session(scene=scene, team=_slow_team(), graph=graph, config=SessionConfig(time_limit=0.5))
+    assert s.start("pickup_Pasta_1", "human", 3.0)
+    s.finish("human", 12.0)
+    s.utterance("make the pasta and also add a potato", 12.0)
+    left = [t.id for t in s.graph.tasks if t.id not in s.done]
+    pasta = [t for t in left if "Pasta" in t]
+    assert pasta == ["put_Pasta_in_Pot", "pickup_Pasta_2", "put_Pasta_in_Bowl"], left
+    assert {"pickup_Potato", "slice_Potato", "put_Potato_in_Bowl"} <= set(left)

@@ -386,8 +386,53 @@ def _run_planner(  # noqa: C901
         problem.add_fluent(fl, default_initial_value=False)
         if name in initial:
             problem.set_initial_value(fl(), True)
-    plan = [keys[name] for name in _solve_problem(problem, conditions)]
+    plan = eliminate(model, initial, goal, [keys[name] for name in _solve_problem(problem, conditions)])
     return [model.actions[k][0] for k in plan], deorder(model, initial, plan)
+
+
+def eliminate(model: _Model, initial: set[str], goal: list[tuple[str, bool]], plan: list[str]) -> list[str]:
+    """The plan without steps it does not need (greedy action elimination).
+
+    Fast Downward's `lama-first` search is satisficing: after a goal change it once put
+    the pasta in the bowl and took it out again before the pot. Each step in turn is
+    dropped together with every later step that then cannot run; if the rest still
+    reaches the goal, the shorter plan is kept. The result is still a valid plan.
+    """
+    i = 0
+    while i < len(plan):
+        shorter = _without(model, initial, plan, i)
+        if shorter is not None and _reaches(model, initial, goal, shorter):
+            plan = shorter
+        else:
+            i += 1
+    return plan
+
+
+def _without(model: _Model, initial: set[str], plan: list[str], drop: int) -> list[str] | None:
+    """`plan` without step `drop` and every later step whose preconditions then fail."""
+    state, kept = set(initial), []
+    for i, key in enumerate(plan):
+        if i == drop:
+            continue
+        _task, pre, _effects = model.actions[key]
+        if all((f in state) == v for f, v in pre):
+            state = _apply(model, state, key)
+            kept.append(key)
+    return kept if len(kept) < len(plan) else None
+
+
+def _reaches(model: _Model, initial: set[str], goal: list[tuple[str, bool]], plan: list[str]) -> bool:
+    state = set(initial)
+    for key in plan:
+        state = _apply(model, state, key)
+    return all((f in state) == v for f, v in goal)
+
+
+def _apply(model: _Model, state: set[str], key: str) -> set[str]:
+    """The state after action `key` (conditions read before; deletes first, then adds)."""
+    _task, _pre, effects = model.actions[key]
+    fired = [(f, v) for cond, f, v in effects if all((c in state) == want for c, want in cond)]
+    return (state - {f for f, v in fired if not v}) | {f for f, v in fired if v}
 
 
 def deorder(model: _Model, initial: set[str], plan: list[str]) -> list[tuple[int, int]]:
