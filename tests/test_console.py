@@ -275,3 +275,29 @@ def test_serve_robot_errors_are_one_line(tmp_path):
             timeout=120,
         )
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_an_event_is_answered_at_once_and_its_re_plan_follows(server):
+    """The answer to a pause is the plan re-timed to it (its re-plan is still being solved);
+    long polling with newer_than sees the re-plan installed; wait=true answers after it."""
+    with httpx.Client(base_url=server.url, timeout=30) as c:
+        sid = c.post("/api/sessions", json={"goal": "make a salad"}).json()["id"]
+        st = c.get(f"/api/sessions/{sid}").json()
+        events = f"/api/sessions/{sid}/events"
+        r = c.post(events, json={"type": "started", "task": st["human"]["next"]})
+        assert r.status_code == 200, r.text
+        answer = c.post(events, json={"type": "pause", "minutes": 1}).json()
+        assert answer["replanning"] and answer["human"]["paused_until"] is not None
+        started = {d["task"] for d in answer["done"]} | {r["task"] for r in answer["running"].values()}
+        entries = answer["schedule"]["entries"]
+        early = [e for e in entries if e["task"] not in started and e["start"] < answer["now"]]
+        assert early == [], f"the answer's plan starts tasks before its now {answer['now']}: {early}"
+        later = answer
+        for _ in range(6):  # each long poll ends after at most 10 s
+            later = c.get(f"/api/sessions/{sid}", params={"newer_than": answer["version"]}).json()
+            if later["version"] > answer["version"]:
+                break
+        assert later["version"] > answer["version"], "no newer state in 60 s (the pause's re-plan)"
+        waited = c.post(events, params={"wait": "true"}, json={"type": "resume"}).json()
+        triggers = [t for r in waited["replans"] for t in r["trigger"].split("+")]
+        assert "pause" in triggers and "resume" in triggers, waited["replans"]
