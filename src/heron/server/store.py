@@ -168,8 +168,8 @@ class EventStore:
             if self._failed is not None:
                 raise StoreError(self._failed)
             with self._lock:
-                for sql, params, _, _ in batch:
-                    self._db.execute(sql, params)
+                for sql, rows in _runs(batch):  # few calls: each one hands the GIL back and forth
+                    self._db.executemany(sql, rows)
                 self._db.commit()
         except Exception as exc:  # nothing after a lost event may be written or acknowledged
             with self._lock:
@@ -252,3 +252,14 @@ def _key_file(path: Path) -> bytes:
     with os.fdopen(fd, "wb") as fh:
         fh.write(secrets.token_bytes(32))
     return path.read_bytes()
+
+
+def _runs(batch: list[_Item]) -> list[tuple[str, list[tuple]]]:
+    """The batch's writes as runs of the same statement, in order (one `executemany` each)."""
+    runs: list[tuple[str, list[tuple]]] = []
+    for sql, params, _, _ in batch:
+        if runs and runs[-1][0] == sql:
+            runs[-1][1].append(params)
+        else:
+            runs.append((sql, [params]))
+    return runs
