@@ -47,3 +47,23 @@ def test_unknown_solver_lists_the_registry():
         get_scheduler("gurobi")
     for name in ("cpsat", "milp", "greedy", "fifo", "capability", "layered-lp"):
         assert name in str(info.value)
+
+
+def test_solve_takes_a_scheduler_object_and_refuses_anything_else():
+    from heron.errors import ScheduleError, SolverError
+    from heron.problem import Schedule
+
+    scenario = SCENARIOS[0]
+    by_object = solve(scenario.problem, get_scheduler("cpsat"), time_limit=5)
+    assert by_object.makespan == pytest.approx(solve(scenario.problem, "cpsat", time_limit=5).makespan)
+
+    class Invalid:  # answers a schedule the validator must refuse: nothing scheduled
+        def solve(self, problem, time_limit, hint=None):  # noqa: ARG002 (the Scheduler signature)
+            return Schedule(solver="invalid", status="FEASIBLE", makespan=0.0, entries=[])
+
+    with pytest.raises(ScheduleError, match="scheduled 0 times"):  # the object's answer is validated too
+        solve(scenario.problem, Invalid())
+    with pytest.raises(SolverError, match=r"registered name.*got int"):
+        solve(scenario.problem, 3)
+    with pytest.raises(SolverError, match="configure the CpSatScheduler object"):
+        solve(scenario.problem, get_scheduler("cpsat"), reproducible=True)

@@ -55,13 +55,13 @@ def get_scheduler(name: str, reproducible: bool = False, **options: Any) -> Sche
 
 def solve(
     problem: Problem,
-    solver: str = "cpsat",
+    solver: str | Scheduler = "cpsat",
     time_limit: float = 10.0,
     hint: Schedule | None = None,
     options: Mapping[str, Any] | None = None,
     reproducible: bool = False,
 ) -> Schedule:
-    """Schedule `problem` with the named solver and check the answer with the validator.
+    """Schedule `problem` with the named solver (or a Scheduler object) and check the answer.
 
     `time_limit` holds for the whole call: loading the solver and validating the answer
     (about 15 us a task) come out of it, the solver gets the rest. Not when `reproducible`:
@@ -71,7 +71,25 @@ def solve(
     t0 = time.perf_counter()
     if time_limit <= 0:
         raise SolverError(f"time limit must be positive, got {time_limit}")
-    scheduler = get_scheduler(solver, reproducible=reproducible, **dict(options or {}))
+    scheduler = _scheduler(solver, reproducible, options)
     left = time_limit - (time.perf_counter() - t0) - (0.002 + 1.5e-5 * len(problem.tasks))
     schedule = scheduler.solve(problem, time_limit=time_limit if reproducible else max(0.01, left), hint=hint)
     return check_schedule(problem, schedule)
+
+
+def _scheduler(solver: str | Scheduler, reproducible: bool, options: Mapping[str, Any] | None) -> Scheduler:
+    """The scheduler `solve` runs: one made from a registered name, or the object given."""
+    if isinstance(solver, str):
+        return get_scheduler(solver, reproducible=reproducible, **dict(options or {}))
+    if not callable(getattr(solver, "solve", None)):
+        raise SolverError(
+            f"solver must be a registered name ({', '.join(solver_names())}) or an object with a "
+            f"solve(problem, time_limit, hint) method, got {type(solver).__name__}"
+        )
+    if reproducible or options:
+        raise SolverError(
+            "reproducible and options apply to a solver named by string; "
+            f"configure the {type(solver).__name__} object itself instead"
+        )
+    return solver
+
