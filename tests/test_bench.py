@@ -394,3 +394,18 @@ def test_calibration_cli_show_and_reset(tmp_path, run_cli):
     code, said, _ = run_cli("calibration", "reset", "--store", db)
     assert code == 0 and "rows removed" in said
     assert "put_in" not in run_cli("calibration", "show", "--store", db)[1]
+
+
+def test_a_report_during_a_pot_on_the_burner_includes_its_cooking():
+    """Pasta trial 15 of the default grid (goal change): the person reports on the heat
+    while still at the burner; the report gave the 2 s at the stove without the 120 s of
+    boiling, so the oracle (and HERON) re-planned as if the pasta were done at once, and
+    HERON beat the oracle (163.73 s < 165.17 s). Knowing everything, the oracle now never
+    re-plans, and nothing beats it."""
+    from heron.experiment import run_trial
+
+    specs = {s.method: s for s in grid(["pasta"], ["heron", "oracle"], 16) if s.trial == 15}
+    assert specs["oracle"].mode == "goal_change"
+    oracle, heron = run_trial(specs["oracle"]), run_trial(specs["heron"])
+    assert oracle["success"] and oracle["replanning_count"] == 0
+    assert heron["final_makespan"] >= oracle["final_makespan"] - 1e-6

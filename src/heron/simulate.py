@@ -431,7 +431,11 @@ class AgentProcess:
         if self.kind == "robot":
             for h, (hdraw, paused) in sorted(run.current.items()):
                 if h in s.running:  # xi1: the human says how long their task takes in all
-                    s.report_progress(h, now, hdraw.base_duration + (hdraw.pause_duration if paused else 0))
+                    # (a pot they are putting on the burner: its cooking included)
+                    process = run.truth.unattended(s.running[h].task)
+                    s.report_progress(
+                        h, now, hdraw.base_duration + (hdraw.pause_duration if paused else 0) + process
+                    )
         if run.method.step_replan and not s.finished():
             s.step_replan(now)
         if draw.goal_change_after and s.graph.goal is not None and not run.method.knows_future:
