@@ -109,7 +109,8 @@ METHODS: dict[str, Method] = {
         knows_future=True,
         learns=False,
         knows="the whole realised trial: true durations, each kappa, the pauses, the final goal",
-        replans="at a pause (already known) to use it; best of its candidate plans",
+        replans="never: its plan places each known pause on the person's k-th task (CP-SAT); "
+        "unless that is proven optimal, also re-planning at the pause, best realised",
         description="HERON's optimiser given the realised trial in advance",
     ),
 }
