@@ -54,7 +54,13 @@ def test_the_translator_writes_nothing_to_the_callers_stdout(capfd, fp1):
 
 
 def test_an_unreachable_goal_is_a_planning_error_naming_it(fp1):
-    # Only sliced bread goes into a toaster (see _accepts): no sequence of steps puts a tomato there.
     world = World.initial(fp1)
-    with pytest.raises(PlanningError, match=r"Tomato in Toaster.*fast-downward: unsolvable"):
+    # Each condition alone can be reached, both together cannot: the search says so.
+    both = (Condition.parse("Tomato in Bowl"), Condition.parse("Tomato in Fridge"))
+    with pytest.raises(PlanningError, match=r"Tomato in Bowl, Tomato in Fridge.*fast-downward: unsolvable"):
+        plan_conditions(both, world)
+    # One no sub-task can bring about is named before any search, with the rule in the way.
+    with pytest.raises(PlanningError, match=r"cannot reach 'Tomato in Toaster': a Toaster takes only Bread"):
         plan_conditions((Condition.parse("Tomato in Toaster"),), world)
+    with pytest.raises(PlanningError, match=r"CoffeeMachine': a CoffeeMachine takes only Mug or Cup"):
+        plan_conditions((Condition.parse("Apple in CoffeeMachine"),), world)

@@ -203,10 +203,27 @@ def _container_places(model: _Model, container: str) -> list[str]:
     return sorted(spots - {container})
 
 
+#: AI2-THOR's placement limits the planner keeps: a toaster takes bread, a coffee machine a mug.
+_ONLY = {"Toaster": ("Bread",), "CoffeeMachine": ("Mug", "Cup")}
+
+
 def _accepts(receptacle: str, obj: str) -> bool:
-    """AI2-THOR's placement limits the planner keeps: toaster takes bread, coffee machine a mug."""
-    only = {"Toaster": {"Bread"}, "CoffeeMachine": {"Mug", "Cup"}}
-    return obj in only.get(receptacle, {obj})
+    return obj in _ONLY.get(receptacle, (obj,))
+
+
+def _check_achievable(
+    model: _Model, initial: set[str], goal: list[tuple[str, bool]], conditions: tuple[Condition, ...]
+) -> None:
+    """A goal fact that no sub-task can make true (or false) is named here, with the rule
+    that rules it out, instead of coming back from the planner as a bare "unsolvable"."""
+    made = {(f, v) for _task, _pre, effects in model.actions.values() for _c, f, v in effects}
+    for condition, (fact, value) in zip(conditions, goal, strict=True):
+        if ((fact in initial) == value) or (fact, value) in made:
+            continue
+        why = "no sub-task of this kitchen can bring it about"
+        if condition.target in _ONLY and condition.relation in ("in", "on"):
+            why = f"a {condition.target} takes only {' or '.join(_ONLY[condition.target])}"
+        raise PlanningError(f"cannot reach '{condition}': {why}")
 
 
 def _initial(model: _Model) -> set[str]:
@@ -336,6 +353,7 @@ def _solve(conditions: tuple[Condition, ...], world: World) -> TaskGraph:
     initial = _initial(model)
     if all((f in initial) == v for f, v in goal):
         return TaskGraph(tasks=())
+    _check_achievable(model, initial, goal, conditions)
     # Kitchens that compile to the same grounded problem share one solution.
     key = hashlib.sha1(repr((list(model.actions.items()), sorted(initial), goal)).encode()).hexdigest()
     with _PLANNER_LOCK:  # one planner run at a time: the engine object is shared, not thread-safe
