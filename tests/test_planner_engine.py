@@ -64,3 +64,13 @@ def test_an_unreachable_goal_is_a_planning_error_naming_it(fp1):
         plan_conditions((Condition.parse("Tomato in Toaster"),), world)
     with pytest.raises(PlanningError, match=r"CoffeeMachine': a CoffeeMachine takes only Mug or Cup"):
         plan_conditions((Condition.parse("Apple in CoffeeMachine"),), world)
+
+
+def test_bread_for_the_toaster_is_sliced_first(fp1):
+    # A toaster takes only sliced bread, so the knife is part of the problem though the goal names none.
+    from heron.decompose.planner import execute
+
+    world = World.initial(fp1)
+    graph = plan_conditions((Condition.parse("Bread in Toaster"),), world)
+    assert {"pickup_Knife", "slice_Bread", "put_Bread_in_Toaster"} <= set(graph.ids())
+    assert execute(graph, world).holds(Condition.parse("Bread in Toaster"))

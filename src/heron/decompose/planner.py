@@ -102,6 +102,8 @@ def relevant(conditions: Iterable[Condition], world: World) -> _Model:
         elif c.target and c.target != WORK_AREA_TYPE:
             wanted.add(c.target)
             model.targets.add(c.target)
+            if c.target == "Toaster":  # it takes only sliced bread (see put's preconditions)
+                wanted.add(table["tools"]["slice"])
     wanted = {t for t in wanted if world.scene.has_type(t)}
     todo = list(wanted)
     while todo:  # the places things are in, and what encloses those
@@ -221,8 +223,9 @@ def _check_achievable(
         if ((fact in initial) == value) or (fact, value) in made:
             continue
         why = "no sub-task of this kitchen can bring it about"
-        if condition.target in _ONLY and condition.relation in ("in", "on"):
-            why = f"a {condition.target} takes only {' or '.join(_ONLY[condition.target])}"
+        target = condition.target or ""
+        if condition.relation in ("in", "on") and not _accepts(target, condition.obj):
+            why = f"a {target} takes only {' or '.join(_ONLY[target])}"
         raise PlanningError(f"cannot reach '{condition}': {why}")
 
 
@@ -306,7 +309,7 @@ def recorded_plans() -> dict[str, TaskGraph]:
 
 
 def remember(plans: dict[str, TaskGraph]) -> None:
-    """Keep plans made elsewhere (`take_plans`), so planning the same state here is a look-up."""
+    """Keep plans made elsewhere (`recorded_plans`), so planning the same state here is a look-up."""
     if len(_CACHE) + len(plans) > 512:
         _CACHE.clear()
     _CACHE.update(plans)
@@ -446,11 +449,20 @@ def _reaches(model: _Model, initial: set[str], goal: list[tuple[str, bool]], pla
     return all((f in state) == v for f, v in goal)
 
 
-def _apply(model: _Model, state: set[str], key: str) -> set[str]:
-    """The state after action `key` (conditions read before; deletes first, then adds)."""
+def _fired(model: _Model, state: set[str], key: str) -> list[tuple[str, bool]]:
+    """The effects of action `key` that take place in `state` (their conditions hold)."""
     _task, _pre, effects = model.actions[key]
-    fired = [(f, v) for cond, f, v in effects if all((c in state) == want for c, want in cond)]
+    return [(f, v) for cond, f, v in effects if all((c in state) == want for c, want in cond)]
+
+
+def _after(state: set[str], fired: list[tuple[str, bool]]) -> set[str]:
+    """The state once `fired` effects apply: deletes first, then adds (the planner's semantics)."""
     return (state - {f for f, v in fired if not v}) | {f for f, v in fired if v}
+
+
+def _apply(model: _Model, state: set[str], key: str) -> set[str]:
+    """The state after action `key`."""
+    return _after(state, _fired(model, state, key))
 
 
 def deorder(model: _Model, initial: set[str], plan: list[str]) -> list[tuple[int, int]]:
@@ -470,7 +482,7 @@ def deorder(model: _Model, initial: set[str], plan: list[str]) -> list[tuple[int
     edges: set[tuple[int, int]] = set()
     for i, key in enumerate(plan):
         _task, pre, effects = model.actions[key]
-        fired = [(f, v) for cond, f, v in effects if all((c in state) == want for c, want in cond)]
+        fired = _fired(model, state, key)
         reads = {f for f, _ in pre} | {c for cond, _, _ in effects for c, _ in cond} | {f for f, _ in fired}
         for f in sorted(reads):
             if (writer := last_writer.get(f)) is not None:
@@ -479,8 +491,7 @@ def deorder(model: _Model, initial: set[str], plan: list[str]) -> list[tuple[int
         for f, _ in fired:
             last_writer[f] = i
             edges.update((r, i) for r in readers[f] if r != i)
-        state -= {f for f, v in fired if not v}  # deletes first, then adds (the planner's semantics)
-        state |= {f for f, v in fired if v}
+        state = _after(state, fired)
     return sorted(edges)
 
 
