@@ -715,7 +715,7 @@ class Session:
         old = {k.id for k in kept}
         deps = [(a, b) for a, b in self.graph.deps if a in old and b in old]
         deps += [(names[a], names[b]) for a, b in remaining.deps]
-        deps += [(r, f) for r, f in self._waits_on_running(running, fresh, deps) if (r, f) not in deps]
+        deps += self._waits_on_running(running, fresh, deps)  # repeats go in dict.fromkeys below
         tasks = (*kept, *fresh)
         return TaskGraph(tasks=tasks, deps=tuple(dict.fromkeys(deps)), goal=remaining.goal).reduced()
 

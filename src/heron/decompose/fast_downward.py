@@ -27,6 +27,7 @@ _UNSOLVABLE = {10, 11, 12}
 _SEARCH_TIMEOUT_S = 300.0
 
 
+@cache
 def _downward_dir() -> Path | None:
     spec = importlib.util.find_spec("up_fast_downward")
     if spec is None or spec.origin is None:
@@ -40,10 +41,16 @@ def available() -> bool:
     root = _downward_dir()
     if root is None:
         return False
-    bin_dir = root / "builds" / "release" / "bin"
     return all(
-        p.exists() for p in (bin_dir / "downward", bin_dir / "fast_downward" / "translate", root / "driver")
+        p.exists()
+        for p in (_bin_dir() / "downward", _bin_dir() / "fast_downward" / "translate", root / "driver")
     )
+
+
+def _bin_dir() -> Path:
+    root = _downward_dir()
+    assert root is not None, "call available() first"
+    return root / "builds" / "release" / "bin"
 
 
 def _quiet(*args: Any, **kwargs: Any) -> None:
@@ -56,9 +63,7 @@ def _quiet(*args: Any, **kwargs: Any) -> None:
 @cache
 def _translator() -> tuple[Any, Any, Any, Any]:
     """Fast Downward's translator modules, imported once, printing nothing."""
-    root = _downward_dir()
-    assert root is not None
-    bin_dir = str(root / "builds" / "release" / "bin")
+    bin_dir = str(_bin_dir())
     if bin_dir not in sys.path:
         sys.path.append(bin_dir)
     from fast_downward.translate import normalize, options, pddl_parser
@@ -108,7 +113,7 @@ def plan(problem: Any) -> tuple[list[str] | None, str]:
         normalize.normalize(task)
         with sas.open("w") as f:
             pddl_to_sas(task).output(f)
-        binary = _downward_dir() / "builds" / "release" / "bin" / "downward"  # type: ignore[operator]
+        binary = _bin_dir() / "downward"
         with sas.open() as stdin:
             done = subprocess.run(
                 [str(binary), *_lama_first(), "--internal-plan-file", str(out)],

@@ -59,10 +59,10 @@ def check_recipe(recipe: object, where: str) -> None:
     (a renamed key used to crash planning with `KeyError: 'names'`)."""
     if not isinstance(recipe, dict):
         raise InputFileError(f"recipe file {where}: expected a mapping of {', '.join(RECIPE_KEYS)}")
+    unknown = sorted(str(k) for k in recipe if k not in RECIPE_KEYS)
     for key, (kind, required) in RECIPE_KEYS.items():
         if key not in recipe:
             if required:
-                unknown = sorted(str(k) for k in recipe if k not in RECIPE_KEYS)
                 hint = f" (unknown keys: {', '.join(unknown)})" if unknown else ""
                 raise InputFileError(
                     f"recipe file {where}: missing key {key!r}{hint}; "
@@ -70,7 +70,6 @@ def check_recipe(recipe: object, where: str) -> None:
                 )
         elif not isinstance(recipe[key], kind):
             raise InputFileError(f"recipe file {where}: {key!r} must be a {kind.__name__}")
-    unknown = sorted(str(k) for k in recipe if k not in RECIPE_KEYS)
     if unknown:
         raise InputFileError(
             f"recipe file {where}: unknown key {unknown[0]!r}; a recipe has {', '.join(RECIPE_KEYS)}"
