@@ -678,6 +678,40 @@ class _Model:
                     if a in running:  # the move after a running task waits for the agent's ready time
                         m.add(self.start[b] >= ready[agent] + gap).only_enforce_if(lit)
             m.add_circuit(arcs)
+            self._add_reach_overlap(agent, mine, closure)
+
+    def _add_reach_overlap(self, agent: str, mine: list[str], closure: nx.DiGraph) -> None:
+        """Redundant: `agent`'s tasks, each begun by the shortest trip that can lead to it,
+        do not overlap. Its previous task (or its start) is at least that far away, so the
+        stretch [start - trip, free] is the agent's alone; no-overlap then counts travel in
+        its energy reasoning, which the circuit's arcs alone do not (baking's bound 130 s,
+        its optimum 154 s: about 20 s of the gap are trips to the pickups)."""
+        p, m, running = self.problem, self.model, self.running
+        intervals = []
+        for b in mine:
+            held = self.held[b, agent]
+            if held <= 0:
+                continue
+            if b in running:
+                trip = 0
+            else:
+                loc = p.task(b).start_location
+                trips = [p.travel_time(agent, None, loc)] + [
+                    p.travel_time(agent, p.task(a).end_location, loc)
+                    for a in mine
+                    if a != b and not closure.has_edge(b, a)
+                ]
+                trip = ms(min(trips))
+            size, end = held + self._extra(b, agent), self.start[b] + held
+            if not isinstance(size, int):  # a known pause: the end is a variable of its own
+                end = m.new_int_var(0, self.horizon, f"r_end[{b},{agent}]")
+                m.add(end == self.start[b] + size)
+            lit = self.x[b, agent]
+            intervals.append(
+                m.new_optional_interval_var(self.start[b] - trip, size + trip, end, lit, f"r[{b},{agent}]")
+            )
+        if len(intervals) > 1:
+            m.add_no_overlap(intervals)
 
     def _hint(self, hint: list[Entry], check: bool = True) -> None:
         """Hint `hint`'s starts and agents (`check`: stop if the build's clock runs out)."""
