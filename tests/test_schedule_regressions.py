@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pytest
@@ -11,6 +12,9 @@ from heron.schedule import solve, solver_names
 from heron.schedule.common import lower_bound
 from heron.schedule.cpsat import MAX_CIRCUIT_TASKS
 from tests.scenarios import HR
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from instances import random_problem
 
 DATA = Path(__file__).resolve().parent / "data"
 EXACT = ("cpsat", "milp")  # exact on problems without travel
@@ -152,3 +156,50 @@ def test_identical_agents_keep_the_optimum():
     assert identical_agents(p) == [["r0", "r1", "r2"]]
     s = solve(p, "cpsat", time_limit=10)
     assert s.status == "OPTIMAL" and s.makespan == pytest.approx(25.0)
+
+
+def test_time_grid_is_the_step_of_every_time():
+    from heron.schedule.cpsat import time_grid
+
+    p = Problem.model_validate(
+        {
+            "agents": HR,
+            "tasks": [
+                {"id": "A", "duration": {"human": 6.4, "robot": 25}},
+                {"id": "B", "duration": {"robot": 6}},
+            ],
+        }
+    )
+    assert time_grid(p) == 200  # gcd(6400, 25000, 6000) ms
+    assert time_grid(p.replace(now=0.3)) == 100
+    travel = {"robot": {"between": [["P0", "P1", 0.25]]}}
+    assert time_grid(p.replace(travel=travel)) == 50
+
+
+def objective(problem: Problem, schedule) -> tuple[float, int]:
+    """The cpsat objective, worked out from its definition: the makespan, then the human vs
+    robot busy time in whole seconds plus one per dependency whose ends switch agents."""
+    agent = {e.task: e.agent for e in schedule.entries}
+    busy = {"human": 0, "robot": 0}
+    for e in schedule.entries:
+        busy[problem.kind_of(e.agent)] += round(problem.task(e.task).duration[e.agent])
+    switches = sum(agent[a] != agent[b] for a, b in problem.deps)
+    return round(schedule.makespan, 3), abs(busy["human"] - busy["robot"]) + switches
+
+
+@pytest.mark.parametrize("name", ["salad_problem.json", "random_14"])
+def test_the_capped_first_solve_keeps_the_objective(name, monkeypatch):
+    # With the makespan capped at the bound first (the bound is the optimum on the salad; on
+    # the random instance it is below it, so the capped model is infeasible) the answer has
+    # the same objective as without that first solve.
+    from heron.schedule.cpsat import CpSatScheduler
+
+    if name == "random_14":
+        p = random_problem(14, 1, 1, seed=3)  # bound 116.0, optimum 138.87
+    else:
+        p = load_problem(Path(__file__).resolve().parents[1] / "examples" / name)
+    capped = solve(p, "cpsat", time_limit=10)
+    monkeypatch.setattr(CpSatScheduler, "_tight_first", lambda *args: (None, args[2], None, None))
+    plain = solve(p, "cpsat", time_limit=10)
+    assert capped.status == plain.status == "OPTIMAL"
+    assert objective(p, capped) == objective(p, plain)

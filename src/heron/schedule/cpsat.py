@@ -16,6 +16,7 @@ assignment search (`heron.schedule.search`) improves that hint first.
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -79,6 +80,14 @@ GUARD_REASON = (
 )
 
 
+#: The first solve of a small model, with the makespan capped at the lower bound
+#: (`CpSatScheduler._tight_first`), gets this share of the budget, at most TIGHT_CAP
+#: seconds (or TIGHT_DET_CAP deterministic seconds). It proved the paper's graphs
+#: optimal in 5-15 ms and random 10-20 task instances infeasible (bound below the
+#: optimum) in 2-20 ms, deterministic time <= 0.003 s (2 cores, 2026).
+TIGHT_SHARE, TIGHT_CAP, TIGHT_DET_CAP = 0.2, 0.1, 0.02
+
+
 #: Seconds CP-SAT may take to answer `stop_search` on a loaded machine, kept free before
 #: the deadline on models above SMALL_TASKS: a share of the limit, at most the cap (50 x 5
 #: at 2 s once took 2.23 s at load 7-8, 2026, with 22 ms kept).
@@ -91,6 +100,24 @@ def stop_allowance(time_limit: float) -> float:
 
 def ms(seconds: float) -> int:
     return round(seconds * MS)
+
+
+def time_grid(problem: Problem) -> int:
+    """The largest step (ms) that every time of the model is a multiple of: `now`, ready
+    times, durations, unattended parts, running tasks' remaining times and releases,
+    travel times. A schedule with every task as early as its predecessors on its agent,
+    its resources and its dependencies allow has all its times on this grid, and such a
+    schedule is optimal (the secondary terms depend only on who does what), so the
+    optimal makespan is a multiple of it."""
+    ready = (problem.ready_time(a) for a in problem.agent_ids())
+    values = [ms(problem.now)] + [ms(r) for r in ready if r is not None]
+    for task in problem.open_tasks():
+        values += [ms(d) for d in task.duration.values()] + [ms(task.unattended)]
+    for run in problem.running:
+        values += [ms(run.remaining), ms(problem.released_at(run.task, run.agent, problem.now))]
+    for table in problem.travel.values():
+        values += [ms(t) for *_, t in table.between] + [ms(t) for t in table.from_start.values()]
+    return math.gcd(*values) or 1
 
 
 @dataclass
@@ -141,20 +168,56 @@ class CpSatScheduler:
             0.0 if small or self.deterministic else stop_allowance(time_limit)
         )
         lb = lower_bound(problem, lp=False)
+        model, found = None, None
+        if small and problem.stability is None and (hint is None or not hint.has_solution):
+            done, lb, model, found = self._tight_first(problem, lb, time_limit, clock, reserve)
+            if done is not None:
+                return done
         began = clock.elapsed()
         best = greedy_entries(problem)  # a valid answer from the first milliseconds on
         if not small:
             one = clock.elapsed() - began  # about what each list schedule or dispatch takes
             lb, best = self._improve_large(problem, time_limit, clock, lb, (best, one))
-        hint_entries = list(hint.entries) if hint is not None and hint.has_solution else best
+        hint_entries = list(hint.entries) if hint is not None and hint.has_solution else found or best
         floor = 0.0 if small or self.deterministic else CPSAT_FLOOR_PER_TASK * len(open_tasks)
-        model = None
-        if clock.left() >= reserve + floor:
+        if model is not None:  # the capped model, uncapped, with the hint
+            model.set_makespan_domain(ms(lb) - 1, model.horizon)
+            model.add_hints(hint_entries)
+        elif clock.left() >= reserve + floor:
             model = _Model.build(problem, hint_entries, lb, clock, reserve)
         if model is None or clock.left() < reserve + floor:
             why = "too little time left to build and load the CP-SAT model"
             return self._fallback(problem, best, lb, clock, why)
         return self._solve_model(problem, model, time_limit, clock, reserve, best, lb)
+
+    def _tight_first(
+        self, problem: Problem, lb: float, time_limit: float, clock: Clock, reserve: float
+    ) -> tuple[Schedule | None, float, _Model | None, list[Entry] | None]:
+        """Small models: CP-SAT first with the makespan capped at the lower bound rounded up
+        to `time_grid`, without a hint, within its share of the budget (TIGHT_*). With the bound at
+        the optimum (the paper's graphs) the windows are tight and the proof 1.5-2x faster.
+        OPTIMAL there is the optimum: a schedule within the cap exists, so every
+        lexicographic optimum (makespan first) is within it. INFEASIBLE raises the bound one
+        grid step; FEASIBLE is a schedule at the optimal makespan, the next solve's hint.
+        Returns (the answer or None, the bound, the model to reuse, that schedule)."""
+        grid = time_grid(problem)
+        cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
+        model = _Model.build(problem, [], lb, clock, reserve)
+        if model is None:
+            return None, lb, None, None
+        model.minimise_lexicographic(self.balance_weight, self.switch_weight)
+        model.set_makespan_domain(ms(lb) - 1, min(cap, model.horizon))
+        det = self.deterministic
+        budget = min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit) if det else min(
+            TIGHT_CAP, TIGHT_SHARE * (clock.left() - reserve)
+        )
+        status, solver = model.run(budget, 1, self.seed, clock, light=True, deterministic=det)
+        if status == cp_model.OPTIMAL and not model.travel_relaxed:
+            entries = sequence_travel(problem, model.entries(solver))
+            return self._result(problem, entries, True, cap / MS, clock), lb, model, None
+        if status == cp_model.INFEASIBLE:
+            return None, max(lb, (cap + grid) / MS), model, None
+        return None, lb, model, model.entries(solver) if status == cp_model.FEASIBLE else None
 
     def _improve_large(
         self, problem: Problem, time_limit: float, clock: Clock, lb: float, plain: tuple[list[Entry], float]
@@ -435,6 +498,8 @@ class _Model:
         self.travel_relaxed = False
         #: True when a deterministic solve was stopped by the wall clock before its budget.
         self.guard_hit = False
+        #: The weights and scale of the lexicographic objective once set.
+        self.lexicographic: tuple[tuple[int, int], int] | None = None
         m = self.model = _CpModel()
         self.task_ids = [t.id for t in problem.open_tasks()]
         self.running = {r.task: r for r in problem.running}
@@ -727,14 +792,28 @@ class _Model:
             for agent, lit in self.options[tid].items():
                 self.model.add_hint(lit, int(agent == e.agent))
 
+    def add_hints(self, hint: list[Entry]) -> None:
+        """Replace the hint by `hint`'s starts and agents."""
+        self.model.clear_hints()  # type: ignore[no-untyped-call]
+        self._hint(hint, check=False)
+
+    def set_makespan_domain(self, low: int, high: int) -> None:
+        """The makespan's range in ms (the model keeps one variable; its proto domain is edited)."""
+        domain = self.model.proto.variables[self.makespan.index].domain
+        low = max(domain[0], low)
+        domain[0], domain[len(domain) - 1] = low, max(low, high)
+
     def minimise_makespan(self) -> None:
         self.model.minimize(self.makespan)
 
     def minimise_lexicographic(self, balance_weight: int, switch_weight: int) -> int:
         """Minimise makespan * scale + secondary, scale > any secondary value; return scale."""
+        if self.lexicographic is not None and self.lexicographic[0] == (balance_weight, switch_weight):
+            return self.lexicographic[1]  # already the objective (the capped solve's model)
         terms, worst = self._secondary(balance_weight, switch_weight)
         scale = worst + 1
         self.model.minimize(scale * self.makespan + (sum(terms) if terms else 0))
+        self.lexicographic = ((balance_weight, switch_weight), scale)
         return scale
 
     def fix_makespan_and_refine(
