@@ -289,3 +289,20 @@ def test_a_goal_change_plans_no_detour():
     pasta = [t for t in left if "Pasta" in t]
     assert pasta == ["put_Pasta_in_Pot", "pickup_Pasta_2", "put_Pasta_in_Bowl"], left
     assert {"pickup_Potato", "slice_Potato", "put_Potato_in_Bowl"} <= set(left)
+
+
+def test_an_agent_on_its_way_is_planned_from_where_it_is_going():
+    graph, scene = graph_for("salad")
+    session = Session(scene=scene, team=_slow_team(), graph=graph, config=SessionConfig(time_limit=1.0))
+    robot_task = next(
+        e.task for e in sorted(session.schedule.entries, key=lambda e: e.start) if e.agent == "robot"
+    )
+    goal = session.problem.task(robot_task).start_location
+    session.depart("robot", robot_task, 1.0, 6.5)
+    session.advance(2.0)
+    problem = session.current_problem()
+    assert problem.available_from["robot"] == 7.5  # departed at 1 s, 6.5 s on the way
+    assert problem.travel["robot"].time(None, goal) == 0.0  # it will be there
+    assert session.events[-1].type == "agent_departed"
+    session.start(robot_task, "robot", 7.5, travel=6.5)
+    assert "robot" not in session.current_problem().available_from  # it has arrived and works

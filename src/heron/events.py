@@ -149,6 +149,16 @@ class Released(_Event):
     agent: str
 
 
+class Departed(_Event):
+    """`agent` sets off toward `task`'s start, arriving after `travel` seconds: a re-plan
+    meanwhile plans it from there, free at its arrival (it may then be given other work)."""
+
+    type: Literal["agent_departed"] = "agent_departed"
+    task: str
+    agent: str
+    travel: Seconds = 0.0
+
+
 class StepReplan(_Event):
     """Re-decide now: step-wise policies re-plan after every step (`step`); a live driver
     asks when nobody can start anything although tasks are left (`stalled`)."""
@@ -214,7 +224,8 @@ InputEvent = Annotated[
     | Declined
     | Undeclined
     | Answered
-    | Released,
+    | Released
+    | Departed,
     Field(discriminator="type"),
 ]
 RecordEvent = Annotated[SessionStarted | Failed | Stopped | Asked | Replanned, Field(discriminator="type")]
@@ -232,6 +243,7 @@ Event = Annotated[
     | Undeclined
     | Answered
     | Released
+    | Departed
     | SessionStarted
     | Failed
     | Stopped
@@ -258,6 +270,7 @@ INPUT_CLASSES: tuple[type[_Event], ...] = (
     Undeclined,
     Answered,
     Released,
+    Departed,
 )
 INPUT_TYPES: tuple[str, ...] = tuple(cls.model_fields["type"].default for cls in INPUT_CLASSES)
 

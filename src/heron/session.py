@@ -43,6 +43,7 @@ from heron.events import (
     Answered,
     Asked,
     Declined,
+    Departed,
     Done,
     Event,
     EventError,
@@ -153,6 +154,8 @@ class Session:
     scored_graph: TaskGraph | None = None
     paused_until: dict[str, float] = field(default_factory=dict)
     location: dict[str, str | None] = field(default_factory=dict)
+    #: Agents on their way to a task (`depart`): where they will be and when, until they start.
+    heading: dict[str, tuple[str | None, float]] = field(default_factory=dict)
     #: (task, agent) pairs an executor failed on: the re-plan gives the task to someone else.
     excluded: set[tuple[str, str]] = field(default_factory=set)
     execution_failures: list[str] = field(default_factory=list)
@@ -384,6 +387,7 @@ class Session:
             Undeclined: self._on_undeclined,
             Answered: self._on_answered,
             Released: self._on_released,
+            Departed: self._on_departed,
         }
 
     def start(self, task: str, agent: str, t: float, travel: float = 0.0) -> bool:
@@ -459,6 +463,15 @@ class Session:
         if known:  # learn from the attended part
             self.observe(ev.task, ev.agent, self.now - ex.start - ex.paused, attended=True)
 
+    def depart(self, agent: str, task: str, t: float, travel: float) -> None:
+        """`agent` sets off toward `task`'s start, there after `travel` seconds (no re-plan)."""
+        self.apply(Departed(t=t, agent=agent, task=task, travel=travel))
+
+    def _on_departed(self, ev: Departed) -> None:
+        self._log(ev)
+        if ev.task in self._problem_ids():
+            self.heading[ev.agent] = (self.problem.task(ev.task).start_location, self.now + ev.travel)
+
     def step_replan(self, t: float) -> None:
         """Re-plan now (for step-wise policies that re-decide after every step)."""
         self.apply(StepReplan(t=t))
@@ -466,6 +479,7 @@ class Session:
     def _on_started(self, ev: Started) -> bool:
         task, agent, t = ev.task, ev.agent, self.now
         self._log(ev)
+        self.heading.pop(agent, None)
         missing = self.waiting_for(task)
         if missing:
             self.violations.append(f"{task} started at {t:.2f}s before {', '.join(missing)} finished")
@@ -923,8 +937,8 @@ class Session:
         available = self._availability(base, {r.agent for r in running if not r.released})
         travel = {}
         for agent, table in base.travel.items():
-            here = self.location.get(agent)
-            if here is None and not self.done:
+            here = self.heading[agent][0] if agent in self.heading else self.location.get(agent)
+            if here is None and not self.done and agent not in self.heading:
                 travel[agent] = table
                 continue
             if agent in self.running and self.running[agent].task in ids:
@@ -945,12 +959,13 @@ class Session:
 
     def _availability(self, base: Problem, busy: set[str]) -> dict[str, float | None]:
         """When each idle agent can start: the estimate's own availability (e.g. a known
-        late start), a pause in progress, whichever is later; None: never."""
+        late start), a pause in progress, its arrival, whichever is later; None: never."""
         out: dict[str, float | None] = {
             a: v for a, v in base.available_from.items() if v is None or v > self.now
         }
-        for agent, until in self.paused_until.items():
-            if until > self.now:
+        arrivals = {a: at for a, (_, at) in self.heading.items()}
+        for agent, until in [*self.paused_until.items(), *arrivals.items()]:
+            if until > self.now:  # a pause in progress; an agent on its way is free on arrival
                 prev = out.get(agent, 0.0)
                 out[agent] = None if prev is None else max(self.now, until, prev)
         return {a: v for a, v in out.items() if a not in busy}

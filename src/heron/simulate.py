@@ -312,8 +312,8 @@ class AgentProcess:
             if self._declines(task):
                 continue
             yield from self._approach(task)
-            if task not in s.remaining_for(self.agent) or run.truth.holder(task, s) is not None:
-                continue  # the plan changed while driving, or someone took the knife first
+            if self._next_task() != task:
+                continue  # the plan changed while driving (another task is next), or someone took the knife
             yield from self._perform(task)
 
     def _next_task(self) -> str | None:
@@ -337,6 +337,7 @@ class AgentProcess:
             return 0.0
         seconds = run.truth.travel(self.agent, self.here, task)
         self.here = start
+        s.depart(self.agent, task, run.env.now, seconds)
         return seconds
 
     def _declines(self, task: str) -> bool:
@@ -366,6 +367,7 @@ class AgentProcess:
             yield env.timeout(until - env.now)
         self.travel = run.truth.travel(self.agent, self.here, task)
         if self.travel > 0:
+            s.depart(self.agent, task, env.now, self.travel)
             yield env.timeout(self.travel)
             if run.truth.knows(task):
                 self.here = run.truth.problem.task(task).start_location or self.here
