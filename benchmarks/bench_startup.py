@@ -4,7 +4,7 @@ Run: `.venv/bin/python benchmarks/bench_startup.py [--runs 7]`. Wall time and th
 sys CPU time of each process (the latter depends far less on the load). Beside HERON's commands it
 times a bare interpreter and an interpreter that only imports typer, rich and pydantic
 (what any typer CLI of this kind pays) and one that imports what `heron solve` cannot do
-without (typer's pydantic adapters, numpy, networkx, OR-Tools' cp_model), measured in
+without (typer's pydantic adapters, numpy, OR-Tools' cp_model; networkx no longer), measured in
 the same run, so a loaded machine shows as such. Targets (issue 17): `heron --help` <= 0.3 s, `heron solve
 examples/salad_problem.json` <= 0.6 s.
 """
@@ -29,10 +29,10 @@ SALAD = "examples/salad_problem.json"
 COMMANDS = {
     "python -c pass (interpreter alone)": [PY, "-c", "pass"],
     "import typer, rich, pydantic (CLI floor)": [PY, "-c", "import typer, rich.console, pydantic"],
-    "import typer, pydantic, numpy, networkx, cp_model (solve floor)": [
+    "import typer, pydantic, numpy, cp_model (solve floor)": [
         PY,
         "-c",
-        "import typer, typer._adapters, pydantic, numpy, networkx\n"
+        "import typer, typer._adapters, pydantic, numpy\n"
         "from heron.schedule.ortools_cp import cp_model",
     ],
     "heron --help": [PY, "-m", "heron.cli", "--help"],

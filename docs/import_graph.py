@@ -18,7 +18,7 @@ SRC = ROOT / "src"
 
 #: Layers from the bottom: a module may import its own layer and the ones below.
 LAYERS: dict[str, tuple[str, ...]] = {
-    "0 base": ("errors", "limits", "model", "io", "registry", "data_tables", "data"),
+    "0 base": ("errors", "limits", "model", "io", "registry", "data_tables", "data", "dag"),
     "1 data model": ("agents", "scene", "tasks", "problem", "events", "metrics", "human"),
     "2 world": ("world", "grounding", "standins", "decline"),
     "3 roles": ("decompose", "estimate", "schedule", "executors", "llm", "learning"),

@@ -1,5 +1,5 @@
 """What a `heron` process loads: `--help` no solver, `solve` of a small file no pandas,
-scipy or Session (their imports were most of the start-up; times: benchmarks/bench_startup.py)."""
+scipy, networkx or Session (their imports were most of the start-up; times: benchmarks/bench_startup.py)."""
 
 from __future__ import annotations
 
@@ -40,13 +40,13 @@ def test_help_loads_no_solver_no_rich_and_no_pydantic():
         assert heavy not in modules, f"heron --help imported {heavy}"
 
 
-def test_solve_of_the_salad_loads_no_pandas_scipy_or_session_and_is_optimal():
+def test_solve_of_the_salad_loads_no_pandas_scipy_networkx_or_session_and_is_optimal():
     code, modules, out = loaded("solve", "examples/salad_problem.json", "--json")
     assert code == 0
     schedule = json.loads(out)
     assert schedule["status"] == "OPTIMAL"
     assert "ortools.sat.python.cp_model" in modules
-    for heavy in ("pandas", "scipy", "heron.session", "heron.baselines"):
+    for heavy in ("pandas", "scipy", "networkx", "heron.session", "heron.baselines"):
         assert heavy not in modules, f"heron solve imported {heavy}"
 
 

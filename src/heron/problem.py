@@ -10,17 +10,20 @@ import itertools
 import json
 from functools import cached_property
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import networkx as nx
 from pydantic import Field, ValidationError, model_validator
 
 from heron.agents import AgentKind
+from heron.dag import Dag
 from heron.errors import ProblemError, ScheduleError, closest_names
 from heron.io import format_validation_error, read_data_file
 from heron.limits import env_name, limit
 from heron.model import Frozen
 from heron.tasks import find_cycle, first_duplicate
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 #: Tolerance of the validator, seconds: schedulers work in integer milliseconds.
 TIME_TOLERANCE = 2e-3
@@ -262,8 +265,14 @@ class Problem(Frozen):
         done = set(self.done)
         return [(a, b) for a, b in self.deps if a not in done and b not in done]
 
+    def open_dag(self) -> Dag:
+        """A new `Dag` of the open tasks (in the problem's order) and the dependencies among them."""
+        return Dag((t.id for t in self.open_tasks()), self.open_deps())
+
     def open_graph(self) -> nx.DiGraph:
-        """A new DAG of the open tasks (in the problem's order) and the dependencies among them."""
+        """`open_dag` as a networkx DiGraph (networkx is imported on first use)."""
+        import networkx as nx
+
         g = nx.DiGraph()
         g.add_nodes_from(t.id for t in self.open_tasks())
         g.add_edges_from(self.open_deps())

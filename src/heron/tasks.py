@@ -8,15 +8,18 @@ suffix (`open_Microwave_2`). Verbs are case-insensitive; object types are AI2-TH
 from __future__ import annotations
 
 from functools import cached_property
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
-import networkx as nx
 from pydantic import Field, model_validator
 
+from heron.dag import Dag
 from heron.errors import GraphError, TaskError, closest_names
 from heron.limits import env_name, limit
 from heron.model import Frozen
 from heron.scene import Scene
+
+if TYPE_CHECKING:
+    import networkx as nx
 
 Verb = Literal[
     "pickup", "put_on", "put_in", "open", "close", "slice", "heat", "boil",
@@ -290,6 +293,8 @@ class TaskGraph(Frozen):
         return [t.id for t in self.tasks]
 
     def digraph(self) -> nx.DiGraph:
+        import networkx as nx
+
         g = nx.DiGraph()
         g.add_nodes_from(self.ids())
         g.add_edges_from(self.deps)
@@ -297,6 +302,8 @@ class TaskGraph(Frozen):
 
     def reduced(self) -> TaskGraph:
         """The same graph without dependencies implied by others (transitive reduction)."""
+        import networkx as nx
+
         red = nx.transitive_reduction(self.digraph())
         keep = tuple(d for d in self.deps if red.has_edge(*d))
         return self if keep == self.deps else self.replace(deps=keep)
@@ -321,7 +328,11 @@ def first_duplicate(ids: list[str]) -> str | None:
 
 
 def find_cycle(nodes: list[str], edges: tuple[tuple[str, str], ...] | list[tuple[str, str]]) -> list[str]:
-    """One cycle of the graph as a list of nodes, or [] when it is acyclic."""
+    """One cycle of the graph as a list of nodes (networkx's), or [] when it is acyclic."""
+    if not Dag(nodes, edges).has_cycle():
+        return []
+    import networkx as nx
+
     g = nx.DiGraph()
     g.add_nodes_from(nodes)
     g.add_edges_from(edges)
@@ -335,12 +346,10 @@ def critical_path(
     nodes: list[str], edges: tuple[tuple[str, str], ...] | list[tuple[str, str]], durations: dict[str, float]
 ) -> tuple[float, list[str]]:
     """Longest path by node weight in a DAG: (length, nodes on it)."""
-    g = nx.DiGraph()
-    g.add_nodes_from(nodes)
-    g.add_edges_from(edges)
+    g = Dag(nodes, edges)
     finish: dict[str, float] = {}
     best_pred: dict[str, str | None] = {}
-    for n in nx.topological_sort(g):
+    for n in g.topological_order():
         preds = list(g.predecessors(n))
         start = 0.0
         best_pred[n] = None

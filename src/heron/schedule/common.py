@@ -6,8 +6,7 @@ import threading
 import time
 from typing import Any, Literal
 
-import networkx as nx
-
+from heron.dag import Dag
 from heron.problem import Entry, Problem, Schedule
 
 
@@ -131,8 +130,8 @@ def lower_bound(problem: Problem, lp: bool = True, lp_seconds: float | None = No
         return problem.now
     ready = free_from(problem)
     work = fastest_all(problem)
-    g = problem.open_graph()
-    order = list(nx.topological_sort(g))
+    g = problem.open_dag()
+    order = g.topological_order()
     running = {r.task for r in problem.running}
     finish: dict[str, float] = {}
     for tid in order:
@@ -375,8 +374,8 @@ def _lp_rows(
 def heads_and_tails(problem: Problem) -> tuple[dict[str, float], dict[str, float]]:
     """Per open task: the earliest start and the longest chain after it, fastest agents, no waits."""
     work = fastest_all(problem)
-    g = problem.open_graph()
-    order = list(nx.topological_sort(g))
+    g = problem.open_dag()
+    order = g.topological_order()
     head: dict[str, float] = {}
     for t in order:
         head[t] = max((head[p] + work[p] for p in g.predecessors(t)), default=0.0)
@@ -405,23 +404,21 @@ def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
     return out
 
 
-def _kept_order(problem: Problem, order: list[Entry]) -> tuple[nx.DiGraph, dict[str, str | None]]:
+def _kept_order(problem: Problem, order: list[Entry]) -> tuple[Dag, dict[str, str | None]]:
     """The dependencies plus an arc from each task to the next on its agent and on each
     of its resources (in `order`); and each task's predecessor on its agent."""
     running = {r.task: r for r in problem.running}
     prev_on_agent: dict[str, str | None] = {}
     last: dict[str, str] = {}
     last_res: dict[str, str] = {}
-    g = nx.DiGraph()
-    g.add_nodes_from(e.task for e in order)
-    g.add_edges_from(problem.open_deps())
+    g = Dag((e.task for e in order), problem.open_deps())
     for e in order:
         released = e.task in running and running[e.task].released  # a process holds no agent
-        prev_on_agent[e.task] = None if released else last.get(e.agent)
+        prev = prev_on_agent[e.task] = None if released else last.get(e.agent)
         if not released:
             last[e.agent] = e.task
-        if prev_on_agent[e.task] is not None:
-            g.add_edge(prev_on_agent[e.task], e.task)
+        if prev is not None:
+            g.add_edge(prev, e.task)
         for r in problem.task(e.task).resources:
             if r in last_res:
                 g.add_edge(last_res[r], e.task)
@@ -447,7 +444,7 @@ def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
     end: dict[str, float] = {}
     free: dict[str, float] = {}  # when the task's agent is free again
     travel: dict[str, float] = {}
-    for tid in nx.topological_sort(g):
+    for tid in g.topological_order():
         agent = agent_of[tid]
         task = problem.task(tid)
         if tid in running:

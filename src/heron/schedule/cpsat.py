@@ -22,8 +22,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import networkx as nx
-
 from heron.errors import SolverError
 from heron.problem import Entry, Problem, RunningTask, Schedule
 from heron.schedule.common import (
@@ -41,8 +39,6 @@ from heron.schedule.common import (
 )
 from heron.schedule.greedy import best_greedy, greedy_entries, randomized_greedy
 from heron.schedule.ortools_cp import cp_model
-from heron.schedule.search import search_assignment
-from heron.schedule.stability import refine_for_stability
 
 MS = 1000
 #: Above this many tasks per agent, travel circuits are replaced by no-overlap only.
@@ -238,6 +234,8 @@ class CpSatScheduler:
         seconds = None if det else clock.left() * self._search_share(problem)
         if seconds is not None and seconds < 1.5 * one:
             return lb, best
+        from heron.schedule.search import search_assignment  # large models only (networkx)
+
         searched = search_assignment(
             problem,
             seconds=seconds,
@@ -369,6 +367,8 @@ class CpSatScheduler:
             return entries, proven
         weights = (self.balance_weight, self.switch_weight)
         light = len(model.task_ids) <= MEDIUM_TASKS  # the same search as the makespan solve
+        from heron.schedule.stability import refine_for_stability
+
         try:
             stable = refine_for_stability(
                 model, best_ms, entries, weights, budget, workers, self.seed, clock, self.deterministic, light
@@ -707,7 +707,7 @@ class _Model:
             if not mine:
                 continue
             if closure is None:
-                closure = nx.transitive_closure_dag(p.open_graph())
+                closure = p.open_dag().descendants()
             node = {t: i + 1 for i, t in enumerate(mine)}
             chain = self.chains[agent] = []
             empty = m.new_bool_var(f"empty[{agent}]")
@@ -728,7 +728,7 @@ class _Model:
             for a in mine:
                 self._check_clock()
                 for b in mine:
-                    if a == b or closure.has_edge(b, a) or b in running:
+                    if a == b or a in closure[b] or b in running:
                         continue
                     lit = m.new_bool_var(f"arc[{agent},{a},{b}]")
                     arcs.append((node[a], node[b], lit))
@@ -745,7 +745,7 @@ class _Model:
             m.add_circuit(arcs)
             self._add_reach_overlap(agent, mine, closure)
 
-    def _add_reach_overlap(self, agent: str, mine: list[str], closure: nx.DiGraph) -> None:
+    def _add_reach_overlap(self, agent: str, mine: list[str], closure: dict[str, set[str]]) -> None:
         """Redundant: `agent`'s tasks, each begun by the shortest trip that can lead to it,
         do not overlap. Its previous task (or its start) is at least that far away, so the
         stretch [start - trip, free] is the agent's alone; no-overlap then counts travel in
@@ -764,7 +764,7 @@ class _Model:
                 trips = [p.travel_time(agent, None, loc)] + [
                     p.travel_time(agent, p.task(a).end_location, loc)
                     for a in mine
-                    if a != b and not closure.has_edge(b, a)
+                    if a != b and a not in closure[b]
                 ]
                 trip = ms(min(trips))
             size, end = held + self._extra(b, agent), self.start[b] + held

@@ -14,9 +14,9 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
+from heron.dag import Dag
 from heron.problem import Entry, Problem, Schedule
 from heron.schedule.common import Clock, feasible, infeasibility_reason, infeasible, lower_bound, span_of
 
@@ -81,7 +81,7 @@ class _Graph:
 
     @classmethod
     def of(cls, problem: Problem) -> _Graph:
-        g = problem.open_graph()
+        g = problem.open_dag()
         return cls(
             order={t.id: i for i, t in enumerate(problem.open_tasks())},
             successors={t: list(g.successors(t)) for t in g},
@@ -154,10 +154,10 @@ def placed_span(problem: Problem, placed: list[Placed]) -> float:
     return max([problem.now, *(round(p[3], 3) for p in placed)])
 
 
-def _chain_tails(problem: Problem, g: nx.DiGraph) -> dict[str, float]:
+def _chain_tails(problem: Problem, g: Dag) -> dict[str, float]:
     """Per task: its shortest duration plus the longest such chain after it."""
     tail: dict[str, float] = {}
-    for tid in reversed(list(nx.topological_sort(g))):
+    for tid in reversed(g.topological_order()):
         own = min(problem.task(tid).duration.values(), default=0.0)
         tail[tid] = own + max((tail[s] for s in g.successors(tid)), default=0.0)
     return tail

@@ -19,8 +19,7 @@ import itertools
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
-import networkx as nx
-
+from heron.dag import CycleError
 from heron.model import Frozen
 from heron.problem import Entry, PlannedTask, Problem, Schedule
 from heron.schedule.ortools_cp import cp_model
@@ -204,5 +203,5 @@ def previous_plan_now(problem: Problem, best: list[Entry]) -> list[Entry] | None
         mixed.append(e.replace(agent=p.agent, start=p.start, end=p.start + seconds))
     try:
         return retime(problem, mixed)
-    except nx.NetworkXUnfeasible:  # an order of the old plan against one of the new tasks
+    except CycleError:  # an order of the old plan against one of the new tasks
         return None
