@@ -24,6 +24,7 @@ run. The same code serves simulated trials (heron.simulate), replays and live us
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import OrderedDict
 from collections.abc import Callable
@@ -123,6 +124,20 @@ class Replan:
     churn: list[Churn] = field(default_factory=list)  # what it changed for each person
 
 
+@dataclass(frozen=True)
+class GoalChange:
+    """What an instruction, or an answer that drops part of the goal, does to the task
+    graph, worked out from the state before it without changing it (`Session.work_out`),
+    so a worker process can work it out on a copy and the session apply it as a look-up."""
+
+    #: The new task graph; None: the instruction asks for the goal it already has.
+    graph: TaskGraph | None = None
+    #: Its estimate; None: the graph only scores the run (goal changes are ignored).
+    estimate: Estimate | None = None
+    #: Goal conditions given up (a 'drop' answer).
+    lost: tuple[str, ...] = ()
+
+
 @dataclass
 class Session:
     """One collaboration run. Drivers `apply` events (or call the event methods) in time order.
@@ -170,6 +185,10 @@ class Session:
     #: then queued in `pending` and installed by `install()`; the re-timed plan serves meanwhile.
     deferred: bool = False
     pending: list[str] = field(default_factory=list)
+    #: A change worked out elsewhere for the next event (`expect`): (events logged, event, change).
+    expected: tuple[int, Event, GoalChange] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         self.world = World.initial(self.scene)
@@ -323,7 +342,10 @@ class Session:
         if handler is None:
             raise EventError(f"a Session cannot apply a {event.type!r} event (it is a record, not an input)")
         self.now = max(self.now, event.t)
-        result = handler(event)
+        try:
+            result = handler(event)
+        finally:
+            self.expected = None  # an expectation is for the next event only
         self._retime()
         return result
 
@@ -596,15 +618,53 @@ class Session:
 
     def _on_utterance(self, ev: Utterance) -> None:
         self._log(ev)
-        new = self.decomposer.decompose(ev.text, self.scene, current=self.graph.goal)
-        if self._same_goal(new):
+        change = self._change_for(ev)
+        if change.graph is None:
             return  # said again (a second person repeats it): nothing to re-plan
-        if self.config.goal_changes == "ignore" or "goal_change" not in self.config.replan_on:
-            self.scored_graph = self._merge(new)  # the person still wants it: success is judged on it
+        if change.estimate is None:
+            self.scored_graph = change.graph  # the person still wants it: success is judged on it
             return
-        self.graph = self._merge(new)
-        self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
+        self.graph, self.estimate = change.graph, change.estimate
         self._replan("goal_change")
+
+    def work_out(self, event: Utterance | Answered) -> GoalChange:
+        """What `event` (an instruction, or an answer that drops part of the goal) changes,
+        worked out from the state now, which it leaves as it is. Raises HeronError when
+        the instruction cannot be decomposed or planned from here (nothing changes)."""
+        if isinstance(event, Answered):
+            if event.task not in self.questions:
+                raise SessionError(f"no open question about {event.task!r}")
+            tasks = list(self.questions[event.task].tasks)
+            graph, lost = goal_without(self.graph, self.world, tasks, set(self.done))
+            return GoalChange(graph, self.estimator.estimate(graph, self.scene, self.team), tuple(lost))
+        new = self.decomposer.decompose(event.text, self.scene, current=self.graph.goal)
+        if self._same_goal(new):
+            return GoalChange()
+        merged = self._merge(new)
+        if self.config.goal_changes == "ignore" or "goal_change" not in self.config.replan_on:
+            return GoalChange(merged)
+        return GoalChange(merged, self.estimator.estimate(merged, self.scene, self.team))
+
+    def expect(self, event: Utterance | Answered, change: GoalChange) -> None:
+        """Apply `change`, worked out for `event` from this very state (by `work_out`, e.g.
+        in a worker process), if `event` is the next one applied: a look-up, not the work."""
+        self.expected = (len(self.events), event.model_copy(update={"t": 0.0}), change)
+
+    def without_history(self) -> Session:
+        """A shallow copy without the logs that grow with the run (events, re-plans): all
+        `work_out` reads, cheap to send to a worker process."""
+        view = copy.copy(self)
+        view.events, view.replans, view.expected = [], [], None
+        return view
+
+    def _change_for(self, event: Utterance | Answered) -> GoalChange:
+        """(Right after logging `event`.) The change `expect`ed for it at this state, else
+        worked out now."""
+        expected = self.expected
+        untimed = event.model_copy(update={"t": 0.0})
+        if expected is not None and expected[0] == len(self.events) - 1 and expected[1] == untimed:
+            return expected[2]
+        return self.work_out(event)
 
     def _same_goal(self, new: TaskGraph) -> bool:
         """Whether `new` asks for exactly the conditions the goal already has."""
@@ -658,11 +718,12 @@ class Session:
         if not ev.drop:
             self._on_undeclined(Undeclined(t=self.now, agent=self.questions[task].agent, task=task))
             return
-        question = self.questions.pop(task)
         self._log(ev)
-        self.graph, lost = goal_without(self.graph, self.world, list(question.tasks), set(self.done))
-        self.dropped += [c for c in lost if c not in self.dropped]
-        self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
+        change = self._change_for(ev)
+        assert change.graph is not None and change.estimate is not None
+        del self.questions[task]
+        self.graph, self.estimate = change.graph, change.estimate
+        self.dropped += [c for c in change.lost if c not in self.dropped]
         self._replan("goal_change")
 
     def _ask(self, agent: str, task: str) -> None:

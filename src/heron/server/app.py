@@ -26,15 +26,16 @@ from fastapi.responses import HTMLResponse, Response, StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from heron.agents import Team
-from heron.errors import HeronError
 from heron.executors import RobotExecutor
 from heron.executors.simulated import SimulatedRobot
 from heron.limits import limit
 from heron.scene import bundled_scene_names
 from heron.server.guards import add_error_handlers, add_login, archive_finished, archive_seconds
-from heron.server.live import LiveSession, Rejected, Solvers, scene_dishes
+from heron.server.live import LiveSession, Rejected, Solvers, make_session, scene_dishes
 from heron.server.security import LOOPBACK_HOSTS, Guard
 from heron.server.store import EventStore
+from heron.server.workers import warm_up_planning
+from heron.session import Session
 
 #: Seconds of real time between two re-timings of every session's plan.
 TICK_SECONDS = 0.25
@@ -126,7 +127,8 @@ class Console:
     #: Stored sessions that could not be rebuilt, with the reason.
     broken: dict[str, str] = field(default_factory=dict)
 
-    def build(self, sid: str, spec: dict, created: float) -> LiveSession:
+    def build(self, sid: str, spec: dict, created: float, made: Session | None = None) -> LiveSession:
+        """The live session `sid`: `made` (new, nothing stored yet), else rebuilt from the store."""
         run_speed = spec.get("speed", self.speed)
         robot = self.executor or SimulatedRobot(run_speed)
         return LiveSession(
@@ -138,6 +140,7 @@ class Console:
             executor=robot,
             solvers=self.solvers,
             planners=self.planners,
+            made=made,
         )
 
     def rebuild(self) -> None:
@@ -186,10 +189,11 @@ class Console:
         spec = {"goal": body.goal, "scene": body.scene, "speed": self.speed}
         if self.team is not None:
             spec["team"] = self.team.model_dump(mode="json")
-        try:
-            live = await asyncio.to_thread(self.build, sid, spec, time.time())
-        except HeronError as exc:
-            raise HTTPException(422, str(exc)) from None
+        try:  # decomposed, estimated and planned in a worker process: the loop serves others
+            made = await make_session(spec, self.solvers)
+        except Rejected as exc:
+            raise HTTPException(exc.status, str(exc)) from None
+        live = self.build(sid, spec, time.time(), made)
         live.created = time.time()  # the session clock starts once the first plan is ready
         await asyncio.to_thread(self.store.create, sid, spec, live.created)
         self.sessions[sid] = live
@@ -213,15 +217,18 @@ def create_app(
     is the address it is bound to (loopback: Host allow-list); finished sessions are
     archived `archive_after` seconds after they end (default HERON_ARCHIVE_AFTER)."""
     solvers = Solvers(workers) if workers != 0 else None
-    planners = Solvers(1) if workers != 0 else None  # started by the first goal change
+    # goal changes are worked out while their answer waits: at the server's own priority
+    planners = Solvers(1, niceness=0) if workers != 0 else None
     after = archive_after if archive_after is not None else archive_seconds()
     console = Console(EventStore(db), speed, executor, team, solvers, after, planners=planners)
     background: set[asyncio.Task] = set()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):  # noqa: ARG001
-        if solvers is not None:
+        if solvers is not None and planners is not None:
+            await asyncio.to_thread(warm_up_planning)  # before the workers fork: they inherit it
             await asyncio.to_thread(solvers.warm)
+            await asyncio.to_thread(planners.warm)
         console.rebuild()
         task = asyncio.get_running_loop().create_task(console.ticker())
         background.add(task)

@@ -15,6 +15,13 @@ at most one solve in flight; events that arrive meanwhile queue their re-plan, a
 result solved for a state that a newer re-plan request has overtaken is dropped (newest
 state wins). Reads are answered from the last snapshot of the state, serialised once per
 change; the server's tick keeps it consistent with the clock (no work per read).
+
+Nothing heavy runs in the server's interpreter, not even in a thread (a thread holding
+the interpreter stalls the event loop as surely): a new session is decomposed, estimated
+and planned in a solver worker (`make_session`), and what an instruction or a 'drop'
+answer changes is worked out in the planner worker before the event is stored
+(`work_out_change`, on the session without its history); the session then applies it as
+a look-up (`Session.expect`). Without workers (`workers=0`) both run in a thread.
 """
 
 from __future__ import annotations
@@ -24,45 +31,31 @@ import contextlib
 import functools
 import json
 import logging
-import os
-import signal
-import threading
 import time
-from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from dataclasses import InitVar, dataclass, field
 
 from heron.agents import Team, default_team
 from heron.api import decompose, resolve_scene
-from heron.decompose import Decomposer
-from heron.decompose.planner import plan_goal, record_plans, recorded_plans, remember
 from heron.decompose.recipes import parse_goal, recipes
 from heron.errors import HeronError, SessionError
-from heron.events import Done, Event, EventError, InputEvent, StepReplan, Utterance, parse_input
+from heron.events import Answered, Done, Event, EventError, InputEvent, StepReplan, Utterance, parse_input
 from heron.executors import ExecutionResult, RobotExecutor
 from heron.executors.simulated import SimulatedRobot
 from heron.grounding import ground_graph
-from heron.problem import Entry, Problem, Schedule
-from heron.scene import Scene
+from heron.problem import Entry, Schedule
 from heron.server.scenes import console_scene
 from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
-from heron.session import Session, SessionConfig, solve_for
-from heron.tasks import GoalSpec, TaskGraph
-from heron.world import World
+from heron.server.workers import Solvers
+from heron.session import GoalChange, Session, SessionConfig
 
 log = logging.getLogger(__name__)
-T = TypeVar("T")
 MAX_UTTERANCE = 300
-#: How much lower the solver workers' CPU priority is than the server's (reads first).
-WORKER_NICENESS = 5
 LIVE_CONFIG = SessionConfig(
     time_limit=0.2, replan_on=("performance", "pause", "resume", "goal_change", "decline")
 )
-#: Events whose handling decomposes or estimates (tens of ms): run in a thread, not on the loop.
-HEAVY = ("utterance", "question_answered")
 #: Events the person makes about themselves (the server adds their agent id).
 PERSONAL = ("task_started", "task_done", "pause", "resume", "task_declined", "task_undeclined")
 
@@ -78,79 +71,58 @@ class Rejected(HeronError):
         self.status = status
 
 
-def _worker_init(parent: int) -> None:
-    """In each solver process: end with the server, even after a kill -9 of it (the fork
-    inherits uvicorn's signal handlers, which would keep an orphan alive)."""
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    with contextlib.suppress(OSError):  # solves yield the CPU to the server's event loop
-        os.nice(WORKER_NICENESS)
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(0)
-
-    threading.Thread(target=watch, daemon=True).start()
+def new_session(spec: dict) -> Session:
+    """The console session `spec` asks for, as created: decomposed, estimated, first plan."""
+    scene = console_scene(spec["scene"], spec["goal"])
+    graph = decompose(spec["goal"], scene)
+    team = Team.model_validate(spec["team"]) if spec.get("team") else default_team()
+    return Session(scene=scene, team=team, graph=graph, config=LIVE_CONFIG)
 
 
-def plan_goal_change(
-    decomposer: Decomposer, scene: Scene, text: str, current: GoalSpec | None, world: World
-) -> dict[str, TaskGraph]:
-    """In a worker: the task planner's runs a goal change needs (the instruction decomposed,
-    its goal planned from `world`), for the server to `remember`; {} if it cannot be planned
-    (the server's own check then says why). The planner's Python (PDDL in and out) would
-    otherwise hold the server's interpreter for up to a second."""
-    record_plans()
+def build_session(spec: dict) -> Session | str:
+    """In a worker: `new_session(spec)`, or why it cannot be made (the HeronError's message:
+    an exception class with arguments of its own may not cross back to the server)."""
     try:
-        new = decomposer.decompose(text, scene, current=current)
-        if new.goal is not None:
-            plan_goal(new.goal, scene, world=world, allow_empty=True)
-    except HeronError:
-        return {}
-    finally:
-        plans = recorded_plans()
-    return plans
+        return new_session(spec)
+    except HeronError as exc:
+        return str(exc)
 
 
-def _warm() -> int:
-    """Run in each worker once, so the first real solve does not pay for the imports."""
-    return os.getpid()
+def work_out_change(session: Session, event: Utterance | Answered) -> GoalChange | str:
+    """In a worker: what an instruction or a 'drop' answer changes (`Session.work_out`, on
+    `session.without_history()`), or why it cannot be done. Decomposing, planning and
+    estimating are Python that would otherwise hold the server's interpreter for tens of
+    milliseconds, up to a second when the task planner runs."""
+    try:
+        if isinstance(event, Utterance):
+            parse_goal(event.text, session.graph.goal)
+        return session.work_out(event)
+    except HeronError as exc:
+        return str(exc)
 
 
-class Solvers:
-    """Worker processes that solve re-plans off the event loop (one per core by default)."""
+async def make_session(spec: dict, solvers: Solvers | None) -> Session:
+    """`new_session(spec)` in a solver worker (in a thread without workers); Rejected 422
+    when it cannot be made, 503 when the worker died (nothing is stored before it is made)."""
+    try:
+        if solvers is None:
+            made = await asyncio.to_thread(build_session, spec)
+        else:
+            made = await solvers.run(build_session, spec)
+    except BrokenProcessPool:
+        why = "a solver worker process died twice building the session; nothing was stored, create it again"
+        raise Rejected(503, why) from None
+    if isinstance(made, str):
+        raise Rejected(422, made)
+    return made
 
-    def __init__(self, workers: int | None = None) -> None:
-        self.workers = max(1, workers or os.cpu_count() or 1)
-        self._pool: ProcessPoolExecutor | None = None
 
-    def _get(self) -> ProcessPoolExecutor:
-        if self._pool is None:
-            self._pool = ProcessPoolExecutor(self.workers, initializer=_worker_init, initargs=(os.getpid(),))
-        return self._pool
-
-    def warm(self) -> None:
-        """Start the workers now (the first solve would otherwise wait for them)."""
-        for f in [self._get().submit(_warm) for _ in range(self.workers)]:
-            f.result()
-
-    async def solve(self, config: SessionConfig, problem: Problem, hint: Schedule | None) -> Schedule:
-        return await self.run(solve_for, config, problem, hint)
-
-    async def run(self, fn: Callable[..., T], *args: Any) -> T:
-        """`fn(*args)` in a worker process."""
-        loop = asyncio.get_running_loop()
-        try:
-            return await loop.run_in_executor(self._get(), fn, *args)
-        except BrokenProcessPool:  # a worker died (killed, out of memory): start afresh, once
-            self._pool = None
-            return await loop.run_in_executor(self._get(), fn, *args)
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
-            self._pool = None
+def _parsed(event: dict) -> InputEvent:
+    """The typed input event; Rejected 422 naming what is wrong with it."""
+    try:
+        return parse_input(event)
+    except EventError as exc:
+        raise Rejected(422, str(exc)) from None
 
 
 def clock_text(seconds: float) -> str:
@@ -243,21 +215,20 @@ class LiveSession:
     _solving: asyncio.Task | None = None
     _background: set[asyncio.Task] = field(default_factory=set)
     lock: asyncio.Lock = field(default_factory=asyncio.Lock)
+    #: A new session made elsewhere (`make_session`, in a worker): nothing is stored for it yet.
+    made: InitVar[Session | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, made: Session | None) -> None:
         self.executor = self.executor or SimulatedRobot(self.speed)
-        # after a restart: the latest snapshot and the acknowledged events after it
-        deferred = self.solvers is not None  # with workers: the replayed state is planned once, off the loop
-        self.session, self.logged, self.snapshot_at = restore(self.store, self.id, self._fresh, deferred)
+        deferred = self.solvers is not None  # with workers: re-plans (replays too) solved off the loop
+        if made is not None:
+            self.session = made
+            made.deferred = deferred
+        else:  # after a restart: the latest snapshot and the acknowledged events after it
+            fresh = functools.partial(new_session, self.spec)
+            self.session, self.logged, self.snapshot_at = restore(self.store, self.id, fresh, deferred)
         self.version = len(self.session.events)
         self._refresh()
-
-    def _fresh(self) -> Session:
-        """The session as created, before any event."""
-        scene = console_scene(self.spec["scene"], self.spec["goal"])
-        graph = decompose(self.spec["goal"], scene)
-        team = Team.model_validate(self.spec["team"]) if self.spec.get("team") else default_team()
-        return Session(scene=scene, team=team, graph=graph, config=LIVE_CONFIG)
 
     def snapshot_if_due(self) -> bool:
         """Store a snapshot when enough events came since the last one and nothing is in
@@ -430,7 +401,8 @@ class LiveSession:
 
     # ------------------------------------------------------------ events
     def check(self, event: dict) -> None:
-        """Raise Rejected (nothing changes) if the event does not fit the session now."""
+        """Raise Rejected (nothing changes) if the event does not fit the session now (what
+        an instruction asks for is checked when it is worked out, `_work_out`)."""
         s, h = self.session, self.human()
         kind = event["type"]
         if s.finished():
@@ -468,16 +440,10 @@ class LiveSession:
             raise Rejected(409, why)
 
     def _check_utterance(self, text: str) -> None:
-        s = self.session
         if not text:
             raise Rejected(422, "the instruction is empty")
         if len(text) > MAX_UTTERANCE:
             raise Rejected(413, f"the instruction is longer than {MAX_UTTERANCE} characters")
-        try:
-            parse_goal(text, s.graph.goal)
-            s.decomposer.decompose(text, s.scene, current=s.graph.goal)
-        except HeronError as exc:
-            raise Rejected(422, str(exc)) from None
 
     def _check_decline(self, event: dict, human: str) -> None:
         s, task = self.session, event.get("task") or ""
@@ -501,8 +467,6 @@ class LiveSession:
             h = self.human()
             if event["type"] in PERSONAL:
                 event["agent"] = h
-            if event["type"] == "utterance":
-                await self._plan_elsewhere(str(event.get("text") or ""))
             if event["type"] == "task_done":
                 ex = self.session.running.get(h)
                 if event.get("task") is None and ex is not None:
@@ -510,29 +474,36 @@ class LiveSession:
                 event["paused"] = ex.paused if ex is not None else 0.0
             self.check(event)
             event = self._released_instead(event)
-            try:
-                typed = parse_input(event)
-            except EventError as exc:
-                raise Rejected(422, str(exc)) from None
+            typed = _parsed(event)
+            if isinstance(typed, Utterance | Answered):
+                await self._work_out(typed)
             await self._persist(typed)
-            await self._feed(typed)
+            self._feed(typed)
             gen = self.gen
         if wait:
             await self._planned(gen)
         return self.snapshot()
 
-    async def _plan_elsewhere(self, text: str) -> None:
-        """(Holding the lock.) Run the task planner for a goal change in a worker and keep its
-        plans here, so checking and applying the instruction are look-ups. Plans are keyed by
-        the exact state, so one made for a state that has moved on is just not used."""
+    async def _work_out(self, event: Utterance | Answered) -> None:
+        """(Holding the lock, so the state stays as sent.) What an instruction or a 'drop'
+        answer changes, worked out in the planner worker (in a thread without one) and
+        `expect`ed by the session, so applying it is a look-up; Rejected 422 when it cannot
+        be done, 503 when the worker died twice (nothing is stored or changed then)."""
         s = self.session
-        if self.planners is None or not text.strip() or len(text) > MAX_UTTERANCE:
-            return
+        if isinstance(event, Answered) and not event.drop:
+            return  # the person keeps the task: nothing to work out
         try:
-            args = (s.decomposer, s.scene, text.strip(), s.graph.goal, s.world_after_running())
-            remember(await self.planners.run(plan_goal_change, *args))
-        except Exception as exc:  # e.g. a decomposer that cannot be sent to a process
-            log.info("goal change planned in the server instead (%s: %s)", type(exc).__name__, exc)
+            if self.planners is None:
+                result = await asyncio.to_thread(work_out_change, s, event)
+            else:
+                result = await self.planners.run(work_out_change, s.without_history(), event)
+        except BrokenProcessPool:
+            what = "instruction" if isinstance(event, Utterance) else "answer"
+            why = f"the planner worker process died twice working out this {what}; nothing was stored"
+            raise Rejected(503, why + " or changed, send it again") from None
+        if isinstance(result, str):
+            raise Rejected(422, result)
+        s.expect(event, result)
 
     def _advance_locked(self) -> None:
         """`tick` for a holder of the lock: bring the plan to now before a new event."""
@@ -579,12 +550,9 @@ class LiveSession:
         self.logged += 1
         return done
 
-    async def _feed(self, event: InputEvent) -> None:
-        """Apply an input event already in the store; decomposing ones run in a thread."""
-        if event.type in HEAVY:
-            await asyncio.to_thread(self.session.apply, event)
-        else:
-            self.session.apply(event)
+    def _feed(self, event: InputEvent) -> None:
+        """Apply an input event already in the store (a heavy one's work is done: `_work_out`)."""
+        self.session.apply(event)
         self.gen += 1
         self._changed()
 
@@ -613,7 +581,7 @@ class LiveSession:
             self._advance_locked()
             event = parse_input({"type": "task_started", "task": task, "agent": robot, "t": self.clock()})
             await self._persist(event)
-            await self._feed(event)
+            self._feed(event)
         await self._finish_robot_task(robot)
 
     async def _finish_robot_task(self, robot: str) -> None:
@@ -636,7 +604,7 @@ class LiveSession:
                 data["reason"] = result.reason
             event = parse_input(data)
             await self._persist(event)
-            await self._feed(event)
+            self._feed(event)
 
     async def _execute(self, robot: str, task: str, seconds: float) -> ExecutionResult:
         """Hand the task to the executor; an exception it raises is a failure with its message."""

@@ -1,0 +1,155 @@
+"""The console's worker processes, and how a kitchen crosses to them once, not per call.
+
+`Solvers` runs functions in worker processes (CP-SAT re-plans, new sessions, goal
+changes), so the server's interpreter only answers requests. Everything a call sends or
+returns is pickled; a session holds its kitchen (`Scene`, about 25 KB, thousands of
+objects), so it would be pickled and rebuilt on every call, and a worker would meet a new
+kitchen object each time: its per-kitchen caches (navigation grid, planner state key,
+estimates) would never hit. Instead a kitchen is pickled once per process and sent as
+those bytes with a digest of them (`_reduce_scene`); the other side rebuilds it only the
+first time it sees the digest and hands out the same object after that (`_shared_scene`).
+The bytes are those of the kitchen itself, so a digest always stands for the same
+content. Snapshots use plain pickle and are unaffected.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import hashlib
+import os
+import pickle
+import signal
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.reduction import ForkingPickler
+from typing import Any, TypeVar
+
+from heron.problem import Problem, Schedule
+from heron.scene import Scene
+from heron.session import SessionConfig, solve_for
+
+T = TypeVar("T")
+#: How much lower the solver workers' CPU priority is than the server's (reads first).
+WORKER_NICENESS = 5
+#: Kitchens kept per process, by digest (and their bytes, by object).
+SHARED_SCENES = 64
+
+_BY_DIGEST: OrderedDict[str, Scene] = OrderedDict()
+_BYTES: OrderedDict[int, tuple[Scene, str, bytes]] = OrderedDict()
+_LOCK = threading.Lock()  # the server pickles in the pool's threads and unpickles in another
+
+
+def _keep(scene: Scene, digest: str, blob: bytes) -> None:
+    """Remember `scene` both ways (bounded: the oldest kitchens are forgotten first)."""
+    with _LOCK:
+        _BY_DIGEST[digest] = scene
+        _BYTES[id(scene)] = (scene, digest, blob)  # the reference keeps the id from being reused
+        while len(_BY_DIGEST) > SHARED_SCENES:
+            _BY_DIGEST.popitem(last=False)
+        while len(_BYTES) > SHARED_SCENES:
+            _BYTES.popitem(last=False)
+
+
+def _reduce_scene(scene: Scene) -> tuple[Callable[[str, bytes], Scene], tuple[str, bytes]]:
+    """How a kitchen is sent to (or from) a worker: its bytes, pickled once per process."""
+    hit = _BYTES.get(id(scene))
+    if hit is None or hit[0] is not scene:
+        blob = pickle.dumps(scene, protocol=pickle.HIGHEST_PROTOCOL)
+        hit = (scene, hashlib.sha1(blob).hexdigest(), blob)
+        _keep(*hit)
+    return _shared_scene, (hit[1], hit[2])
+
+
+def _shared_scene(digest: str, blob: bytes) -> Scene:
+    """The kitchen with these bytes: rebuilt the first time, the same object after that."""
+    scene = _BY_DIGEST.get(digest)
+    if scene is None:
+        scene = pickle.loads(blob)
+        _keep(scene, digest, blob)
+    return scene
+
+
+ForkingPickler.register(Scene, _reduce_scene)
+
+
+def _worker_init(parent: int, niceness: int) -> None:
+    """In each worker process: end with the server, even after a kill -9 of it (the fork
+    inherits uvicorn's signal handlers, which would keep an orphan alive)."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(OSError):  # solves yield the CPU to the server's event loop
+        os.nice(niceness)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def warm_up_planning() -> None:
+    """Import and run the task planner once, then forget what it planned: worker processes
+    forked after this inherit it, instead of paying about a second (several on a busy
+    machine) on their first new session or goal change while requests wait for it."""
+    from heron.api import decompose, resolve_scene
+    from heron.decompose.planner import clear_caches
+
+    decompose("make a salad", resolve_scene("FloorPlan1", paths=False))
+    clear_caches()
+
+
+def _warm() -> int:
+    """Run in each worker once, so the first real solve does not pay for the imports."""
+    return os.getpid()
+
+
+class Solvers:
+    """Worker processes that run work off the event loop (one per core by default)."""
+
+    def __init__(self, workers: int | None = None, niceness: int = WORKER_NICENESS) -> None:
+        self.workers = max(1, workers or os.cpu_count() or 1)
+        self.niceness = niceness
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _get(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            args = (os.getpid(), self.niceness)
+            self._pool = ProcessPoolExecutor(self.workers, initializer=_worker_init, initargs=args)
+        return self._pool
+
+    def warm(self) -> None:
+        """Start the workers now (the first solve would otherwise wait for them)."""
+        for f in [self._get().submit(_warm) for _ in range(self.workers)]:
+            f.result()
+
+    async def solve(self, config: SessionConfig, problem: Problem, hint: Schedule | None) -> Schedule:
+        return await self.run(solve_for, config, problem, hint)
+
+    async def run(self, fn: Callable[..., T], *args: Any) -> T:
+        """`fn(*args)` in a worker process. When the workers die (killed, out of memory) it
+        is run once more in fresh ones; BrokenProcessPool if those die too."""
+        try:
+            return await self._once(fn, *args)
+        except BrokenProcessPool:
+            return await self._once(fn, *args)
+
+    async def _once(self, fn: Callable[..., T], *args: Any) -> T:
+        """`fn(*args)` in the current workers; once they are broken, the next call starts fresh ones."""
+        pool = self._get()
+        try:
+            return await asyncio.get_running_loop().run_in_executor(pool, fn, *args)
+        except BrokenProcessPool:
+            if self._pool is pool:
+                self._pool = None
+            raise
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+            self._pool = None
