@@ -159,6 +159,8 @@ def _check_options(
     factory: Callable[..., Any], options: Mapping[str, Any], what: str, error: type[HeronError]
 ) -> None:
     """Refuse an option the factory does not take, naming the ones it does (no silent drop)."""
+    if not options:  # nothing to refuse (and inspect.signature costs ~0.3 ms a call)
+        return
     try:
         params = inspect.signature(factory).parameters
     except (TypeError, ValueError):  # a builtin without a signature: let the call decide

@@ -584,6 +584,7 @@ class _Model:
         """One optional interval per (task, capable agent), exactly one chosen; no overlap
         per agent and per resource; ready times; running tasks fixed at now."""
         m, running, ready = self.model, self.running, self.ready
+        now = ms(self.problem.now)
         per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in ready}
         per_resource: dict[str, list[cp_model.IntervalVar]] = {}
         for n, task in enumerate(self.problem.open_tasks()):
@@ -601,7 +602,6 @@ class _Model:
                     self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
                 )
                 self.x[tid, agent], self.dur[tid, agent], lits[agent] = lit, d, lit
-                now = ms(self.problem.now)
                 release = self.problem.released_at(tid, agent, self.problem.now)
                 held = ms(release) - now if tid in running else max(0, d - ms(task.unattended))
                 self.held[tid, agent] = held
@@ -611,7 +611,7 @@ class _Model:
                     per_agent[agent].append(self._held_interval(tid, agent, held, lit))
                 for res in task.resources:
                     per_resource.setdefault(res, []).append(iv)
-                if tid not in running:
+                if tid not in running and ready[agent] > now:  # every start is >= now anyway
                     m.add(self.start[tid] >= ready[agent]).only_enforce_if(lit)
             m.add_exactly_one(lits.values())
             if tid in running:
@@ -841,9 +841,11 @@ class _Model:
         total = sum(max(seconds[tid, a] for a in self.options[tid]) for tid in self.task_ids)
         worst = 0
         busy: dict[str, Any] = {}
+        kinds = {a.id: a.kind for a in p.agents}
         for kind in ("human", "robot"):
-            terms = [seconds[k] * lit for k, lit in self.x.items() if p.kind_of(k[1]) == kind]
-            busy[kind] = sum(terms) if terms else 0
+            mine = [k for k in self.x if kinds[k[1]] == kind]
+            lits, weights = [self.x[k] for k in mine], [seconds[k] for k in mine]
+            busy[kind] = cp_model.LinearExpr.weighted_sum(lits, weights)
         terms = []
         if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
             imbalance = m.new_int_var(0, total, "imbalance")
