@@ -148,3 +148,30 @@ def test_the_console_leaves_the_pot_on_and_ends_it_by_itself(tmp_path):
     kinds = [(e["type"], e.get("task")) for e in events]
     assert ("task_released", heat) in kinds and ("task_done", heat) in kinds
     assert kinds.index(("task_released", heat)) < kinds.index(("task_done", heat))
+
+
+def test_a_goal_change_while_the_pot_heats_on_its_own_keeps_the_heat():
+    from heron.agents import Team, default_human, default_robot
+    from heron.decompose.recipes import RecipeDecomposer
+    from heron.human import goal_change_utterance
+    from heron.session import Session, SessionConfig
+
+    scene = api.benchmark_scene("chicken")
+    graph = RecipeDecomposer().decompose(api.benchmark_task("chicken")["goal"], scene)
+    team = Team(agents=(default_human("human"), default_robot("robot")))
+    s = Session(scene=scene, team=team, graph=graph, config=SessionConfig(time_limit=1.0, replan_on=()))
+    heat, t = "Heat_Pot_by_StoveBurner", 0.0
+    for e in sorted(s.schedule.entries, key=lambda e: e.start):  # one step at a time up to the heat
+        t += 1.0
+        s.start(e.task, e.agent, t)
+        if e.task == heat:
+            s.release(e.agent, t + 1.0)
+            break
+        s.finish(e.agent, t + 0.5)
+    assert list(s.processes) == [heat]
+    # it was planned from a world where the pot was still in use: "the Pot is being used"
+    s.utterance(goal_change_utterance(s.graph.goal.dish), t + 2.0)
+    assert heat in s.graph.ids() and not [x for x in s.graph.ids() if x.startswith(heat + "_")]
+    assert s.failures == [] and s.schedule.has_solution
+    s.finish_process(heat, 1000.0)
+    assert heat in s.done

@@ -344,8 +344,12 @@ def _run_processes(jobs: list[Job], workers: int | None, save: Callable[[TrialSp
 
     with ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
         futures = {pool.submit(run_trial, *args): spec for spec, args in jobs}
-        for fut in as_completed(futures):
-            save(futures[fut], fut.result())
+        try:
+            for fut in as_completed(futures):
+                save(futures[fut], fut.result())
+        except BaseException:  # a trial that raises stops the run now (not after every other trial)
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
 
 
 def _run_ray(

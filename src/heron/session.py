@@ -754,9 +754,14 @@ class Session:
     def world_after_running(self) -> World:
         """The world as the running tasks will leave it: where a new goal is planned from."""
         world = self.world.copy()
-        for ex in self.running.values():
-            world.finish(self.graph.get(ex.task))
+        for task in self._under_way():
+            world.finish(self.graph.get(task))
         return world
+
+    def _under_way(self) -> list[str]:
+        """Tasks started and not done: those agents are doing, and processes left running
+        (a pot heating on its own still holds the pot)."""
+        return [*(e.task for e in self.running.values()), *self.processes]
 
     def _merge(self, new: TaskGraph) -> TaskGraph:
         """The new goal planned from the state the running tasks leave: done stays done.
@@ -769,7 +774,7 @@ class Session:
         from heron.decompose.planner import plan_goal
 
         world = self.world_after_running()
-        running = [e.task for e in self.running.values()]
+        running = self._under_way()
         assert new.goal is not None
         remaining = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
         kept = [t for t in self.graph.tasks if t.id in self.done or t.id in running]
