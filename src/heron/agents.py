@@ -15,9 +15,7 @@ from pydantic import Field, ValidationError, model_validator
 from heron.errors import AgentSpecError
 from heron.io import format_validation_error, read_data_file
 from heron.limits import env_name, limit
-from heron.model import Frozen
-
-AgentKind = Literal["human", "robot"]
+from heron.model import AgentKind, Frozen
 
 
 class BaseSpec(Frozen):

@@ -84,3 +84,19 @@ class Dag:
                 below |= reach[s]
             reach[n] = below
         return reach
+
+
+def find_cycle(nodes: list[str], edges: tuple[tuple[str, str], ...] | list[tuple[str, str]]) -> list[str]:
+    """One cycle of the graph as a list of nodes (networkx's, for the error message), or []
+    when it is acyclic (checked without networkx)."""
+    if not Dag(nodes, edges).has_cycle():
+        return []
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(nodes)
+    g.add_edges_from(edges)
+    try:
+        return [u for u, _ in nx.find_cycle(g)]
+    except nx.NetworkXNoCycle:
+        return []

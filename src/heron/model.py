@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
-from typing import Any, Self
+from typing import Any, Literal, Self
 
 from pydantic import BaseModel, ConfigDict
+
+#: The two kinds of agent (`heron.agents` describes them; here so the Problem model,
+#: which `heron solve` imports, does without the agent profiles).
+AgentKind = Literal["human", "robot"]
+
+
+def first_duplicate(ids: list[str]) -> str | None:
+    """The first id that occurs twice, or None."""
+    seen: set[str] = set()
+    for i in ids:
+        if i in seen:
+            return i
+        seen.add(i)
+    return None
 
 
 class Frozen(BaseModel):

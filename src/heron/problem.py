@@ -14,13 +14,11 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from heron.agents import AgentKind
-from heron.dag import Dag
+from heron.dag import Dag, find_cycle
 from heron.errors import ProblemError, ScheduleError, closest_names
 from heron.io import format_validation_error, read_data_file
 from heron.limits import env_name, limit
-from heron.model import Frozen
-from heron.tasks import find_cycle, first_duplicate
+from heron.model import AgentKind, Frozen, first_duplicate
 
 if TYPE_CHECKING:
     import networkx as nx

@@ -12,10 +12,10 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import Field, model_validator
 
-from heron.dag import Dag
+from heron.dag import Dag, find_cycle
 from heron.errors import GraphError, TaskError, closest_names
 from heron.limits import env_name, limit
-from heron.model import Frozen
+from heron.model import Frozen, first_duplicate
 from heron.scene import Scene
 
 if TYPE_CHECKING:
@@ -315,31 +315,6 @@ class TaskGraph(Frozen):
     def critical_path(self, durations: dict[str, float]) -> tuple[float, list[str]]:
         """Longest chain of dependent tasks under `durations` (seconds), and its tasks."""
         return critical_path(self.ids(), self.deps, durations)
-
-
-def first_duplicate(ids: list[str]) -> str | None:
-    """The first id that occurs twice, or None."""
-    seen: set[str] = set()
-    for i in ids:
-        if i in seen:
-            return i
-        seen.add(i)
-    return None
-
-
-def find_cycle(nodes: list[str], edges: tuple[tuple[str, str], ...] | list[tuple[str, str]]) -> list[str]:
-    """One cycle of the graph as a list of nodes (networkx's), or [] when it is acyclic."""
-    if not Dag(nodes, edges).has_cycle():
-        return []
-    import networkx as nx
-
-    g = nx.DiGraph()
-    g.add_nodes_from(nodes)
-    g.add_edges_from(edges)
-    try:
-        return [u for u, _ in nx.find_cycle(g)]
-    except nx.NetworkXNoCycle:
-        return []
 
 
 def critical_path(
