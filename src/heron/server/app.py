@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
+import sys
 import time
 import uuid
 from contextlib import asynccontextmanager
@@ -41,6 +43,12 @@ from heron.session import Session
 TICK_SECONDS = 0.25
 #: Shortest real time between two states sent on one stream (the page animates in between).
 STREAM_GAP = 0.25
+#: Planner workers (at most one per core): goal changes that arrive together wait less.
+PLANNERS = 2
+#: How soon a thread of the server that asks for the interpreter gets it (Python's default:
+#: 5 ms). Every answer waits on one: the disk writer, the worker pools' feeder and result
+#: threads; while the loop is busy each hand-over cost up to the whole interval.
+SWITCH_SECONDS = 0.001
 
 log = logging.getLogger(__name__)
 
@@ -184,7 +192,8 @@ class Console:
             raise HTTPException(404, f"unknown session {sid[:40]!r}; create one with POST /api/sessions")
         return self.sessions[sid]
 
-    async def create(self, body: NewSession) -> dict:
+    async def create(self, body: NewSession) -> str:
+        """A new session; its state as JSON."""
         sid = uuid.uuid4().hex[:12]
         spec = {"goal": body.goal, "scene": body.scene, "speed": self.speed}
         if self.team is not None:
@@ -198,7 +207,7 @@ class Console:
         await asyncio.to_thread(self.store.create, sid, spec, live.created)
         self.sessions[sid] = live
         live.start_robot()
-        return live.state()
+        return live.snapshot()
 
 
 def create_app(
@@ -218,13 +227,15 @@ def create_app(
     archived `archive_after` seconds after they end (default HERON_ARCHIVE_AFTER)."""
     solvers = Solvers(workers) if workers != 0 else None
     # goal changes are worked out while their answer waits: at the server's own priority
-    planners = Solvers(1, niceness=0) if workers != 0 else None
+    planners = Solvers(min(PLANNERS, os.cpu_count() or 1), niceness=0) if workers != 0 else None
     after = archive_after if archive_after is not None else archive_seconds()
     console = Console(EventStore(db), speed, executor, team, solvers, after, planners=planners)
     background: set[asyncio.Task] = set()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):  # noqa: ARG001
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_SECONDS)
         if solvers is not None and planners is not None:
             await asyncio.to_thread(warm_up_planning)  # before the workers fork: they inherit it
             await asyncio.to_thread(solvers.warm)
@@ -238,6 +249,7 @@ def create_app(
             if pool is not None:
                 pool.close()
         console.store.close()  # what is queued reaches the disk
+        sys.setswitchinterval(switch)
 
     app = FastAPI(
         title="HERON console",
@@ -290,8 +302,8 @@ def _session_routes(app: FastAPI, console: Console) -> None:
     """Create, list and read sessions, post a person's events, stream a session's states."""
 
     @app.post("/api/sessions", status_code=201)
-    async def create(body: NewSession) -> dict:
-        return await console.create(body)
+    async def create(body: NewSession) -> Response:
+        return Response(await console.create(body), status_code=201, media_type="application/json")
 
     @app.get("/api/sessions")
     async def listing() -> list[dict]:
