@@ -193,8 +193,10 @@ class CpSatScheduler:
         to `time_grid`, without a hint, within its share of the budget (TIGHT_*). With the bound at
         the optimum (the paper's graphs) the windows are tight and the proof 1.5-2x faster.
         OPTIMAL there is the optimum: a schedule within the cap exists, so every
-        lexicographic optimum (makespan first) is within it. INFEASIBLE raises the bound one
-        grid step; FEASIBLE is a schedule at the optimal makespan, the next solve's hint.
+        lexicographic optimum (makespan first) is within it. FEASIBLE is a schedule at the
+        optimal makespan, the next solve's hint. INFEASIBLE leaves the model as it was: one
+        grid step more on the makespan's lower bound (10 ms) proves nothing useful and sent
+        CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
         Returns (the answer or None, the bound, the model to reuse, that schedule)."""
         grid = time_grid(problem)
         cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
@@ -211,8 +213,6 @@ class CpSatScheduler:
         if status == cp_model.OPTIMAL and not model.travel_relaxed:
             entries = sequence_travel(problem, model.entries(solver))
             return self._result(problem, entries, True, cap / MS, clock), lb, model, None
-        if status == cp_model.INFEASIBLE:
-            return None, max(lb, (cap + grid) / MS), model, None
         return None, lb, model, model.entries(solver) if status == cp_model.FEASIBLE else None
 
     def _improve_large(
