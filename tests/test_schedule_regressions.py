@@ -159,7 +159,7 @@ def test_identical_agents_keep_the_optimum():
 
 
 def test_time_grid_is_the_step_of_every_time():
-    from heron.schedule.cpsat import time_grid
+    from heron.schedule.cpsat import time_grid, whole_ms
 
     p = Problem.model_validate(
         {
@@ -174,6 +174,10 @@ def test_time_grid_is_the_step_of_every_time():
     assert time_grid(p.replace(now=0.3)) == 100
     travel = {"robot": {"between": [["P0", "P1", 0.25]]}}
     assert time_grid(p.replace(travel=travel)) == 50
+    # Only with every time a whole ms is the model (in ms) the problem itself, so that the
+    # capped solve may fix the makespan at the cap.
+    assert whole_ms(p) and whole_ms(p.replace(travel=travel))
+    assert not whole_ms(p.replace(now=0.0004))
 
 
 def objective(problem: Problem, schedule) -> tuple[float, int]:
@@ -187,7 +191,7 @@ def objective(problem: Problem, schedule) -> tuple[float, int]:
     return round(schedule.makespan, 3), abs(busy["human"] - busy["robot"]) + switches
 
 
-@pytest.mark.parametrize("name", ["salad_problem.json", "random_14"])
+@pytest.mark.parametrize("name", ["salad_problem.json", "random_14", "sub_ms"])
 def test_the_capped_first_solve_keeps_the_objective(name, monkeypatch):
     # With the makespan capped at the bound first (the bound is the optimum on the salad; on
     # the random instance it is below it, so the capped model is infeasible) the answer has
@@ -196,6 +200,10 @@ def test_the_capped_first_solve_keeps_the_objective(name, monkeypatch):
 
     if name == "random_14":
         p = random_problem(14, 1, 1, seed=3)  # bound 116.0, optimum 138.87
+    elif name == "sub_ms":  # times off the ms grid: the capped solve keeps the makespan free
+        salad = load_problem(Path(__file__).resolve().parents[1] / "examples" / "salad_problem.json")
+        tasks = [t.replace(duration={a: d + 0.0004 for a, d in t.duration.items()}) for t in salad.tasks]
+        p = salad.replace(tasks=tasks)
     else:
         p = load_problem(Path(__file__).resolve().parents[1] / "examples" / name)
     capped = solve(p, "cpsat", time_limit=10)

@@ -98,22 +98,33 @@ def ms(seconds: float) -> int:
     return round(seconds * MS)
 
 
-def time_grid(problem: Problem) -> int:
-    """The largest step (ms) that every time of the model is a multiple of: `now`, ready
-    times, durations, unattended parts, running tasks' remaining times and releases,
-    travel times. A schedule with every task as early as its predecessors on its agent,
-    its resources and its dependencies allow has all its times on this grid, and such a
-    schedule is optimal (the secondary terms depend only on who does what), so the
-    optimal makespan is a multiple of it."""
+def model_times(problem: Problem) -> list[float]:
+    """Every time (s) the model is built from: `now`, ready times, durations, unattended
+    parts, running tasks' remaining times and releases, travel times."""
     ready = (problem.ready_time(a) for a in problem.agent_ids())
-    values = [ms(problem.now)] + [ms(r) for r in ready if r is not None]
+    values = [problem.now] + [r for r in ready if r is not None]
     for task in problem.open_tasks():
-        values += [ms(d) for d in task.duration.values()] + [ms(task.unattended)]
+        values += [*task.duration.values(), task.unattended]
     for run in problem.running:
-        values += [ms(run.remaining), ms(problem.released_at(run.task, run.agent, problem.now))]
+        values += [run.remaining, problem.released_at(run.task, run.agent, problem.now)]
     for table in problem.travel.values():
-        values += [ms(t) for *_, t in table.between] + [ms(t) for t in table.from_start.values()]
-    return math.gcd(*values) or 1
+        values += [t for *_, t in table.between] + list(table.from_start.values())
+    return values
+
+
+def time_grid(problem: Problem) -> int:
+    """The largest step (ms) that every time of the model is a multiple of. A schedule
+    with every task as early as its predecessors on its agent, its resources and its
+    dependencies allow has all its times on this grid, and such a schedule is optimal
+    (the secondary terms depend only on who does what), so the optimal makespan is a
+    multiple of it."""
+    return math.gcd(*(ms(t) for t in model_times(problem))) or 1
+
+
+def whole_ms(problem: Problem) -> bool:
+    """Whether every time is a whole number of ms, so the model (in ms) is the problem
+    itself and the lower bound (in seconds) is a bound of the model's makespan too."""
+    return all(abs(t * MS - round(t * MS)) < 1e-6 for t in model_times(problem))
 
 
 @dataclass
@@ -193,7 +204,10 @@ class CpSatScheduler:
         to `time_grid`, without a hint, within its share of the budget (TIGHT_*). With the bound at
         the optimum (the paper's graphs) the windows are tight and the proof 1.5-2x faster.
         OPTIMAL there is the optimum: a schedule within the cap exists, so every
-        lexicographic optimum (makespan first) is within it. FEASIBLE is a schedule at the
+        lexicographic optimum (makespan first) is within it. When every time is a whole ms
+        the bound holds for the model too, so no schedule ends before the cap: the makespan
+        is fixed at it and only the secondary terms are left (salad and pasta 25-35 %
+        faster than with the makespan free below the cap). FEASIBLE is a schedule at the
         optimal makespan, the next solve's hint. INFEASIBLE leaves the model as it was: one
         grid step more on the makespan's lower bound (10 ms) proves nothing useful and sent
         CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
@@ -204,7 +218,8 @@ class CpSatScheduler:
         if model is None:
             return None, lb, None, None
         model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-        model.set_makespan_domain(ms(lb) - 1, min(cap, model.horizon))
+        low = cap if whole_ms(problem) else ms(lb) - 1
+        model.set_makespan_domain(low, min(cap, model.horizon))
         det = self.deterministic
         budget = min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit) if det else min(
             TIGHT_CAP, TIGHT_SHARE * (clock.left() - reserve)
@@ -526,7 +541,8 @@ class _Model:
             m.add(self.end[a] <= self.start[b])
         self._add_travel(self.ready)
         self._rank_pauses(pauses)
-        self.makespan = m.new_int_var(max(now, ms(lb) - 1), horizon, "makespan")
+        self.makespan_low = max(now, ms(lb) - 1)
+        self.makespan = m.new_int_var(self.makespan_low, horizon, "makespan")
         for t in self.task_ids:
             m.add(self.makespan >= self.end[t])
         self._add_load_cuts(self.running)
@@ -798,9 +814,9 @@ class _Model:
         self._hint(hint, check=False)
 
     def set_makespan_domain(self, low: int, high: int) -> None:
-        """The makespan's range in ms (the model keeps one variable; its proto domain is edited)."""
+        """The makespan's range in ms, at least `makespan_low` (the proto domain is edited)."""
         domain = self.model.proto.variables[self.makespan.index].domain
-        low = max(domain[0], low)
+        low = max(self.makespan_low, low)
         domain[0], domain[len(domain) - 1] = low, max(low, high)
 
     def minimise_makespan(self) -> None:
