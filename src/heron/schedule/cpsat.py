@@ -187,9 +187,8 @@ class CpSatScheduler:
             lb, best = self._improve_large(problem, time_limit, clock, lb, (best, one))
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else found or best
         floor = 0.0 if small or self.deterministic else CPSAT_FLOOR_PER_TASK * len(open_tasks)
-        if model is not None:  # the capped model, uncapped, with the hint
-            model.set_makespan_domain(ms(lb) - 1, model.horizon)
-            model.add_hints(hint_entries)
+        if model is not None:  # the capped model, uncapped, with the load cuts and the hint
+            model = model.uncapped(hint_entries)
         elif clock.left() >= reserve + floor:
             model = _Model.build(problem, hint_entries, lb, clock, reserve)
         if model is None or clock.left() < reserve + floor:
@@ -207,14 +206,16 @@ class CpSatScheduler:
         lexicographic optimum (makespan first) is within it. When every time is a whole ms
         the bound holds for the model too, so no schedule ends before the cap: the makespan
         is fixed at it and only the secondary terms are left (salad and pasta 25-35 %
-        faster than with the makespan free below the cap). FEASIBLE is a schedule at the
+        faster than with the makespan free below the cap); the load cuts, which the tight
+        windows make redundant, are left out (5-10 % faster) and added when uncapping.
+        FEASIBLE is a schedule at the
         optimal makespan, the next solve's hint. INFEASIBLE leaves the model as it was: one
         grid step more on the makespan's lower bound (10 ms) proves nothing useful and sent
         CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
         Returns (the answer or None, the bound, the model to reuse, that schedule)."""
         grid = time_grid(problem)
         cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
-        model = _Model.build(problem, [], lb, clock, reserve)
+        model = _Model.build(problem, [], lb, clock, reserve, cuts=False)
         if model is None:
             return None, lb, None, None
         model.minimise_lexicographic(self.balance_weight, self.switch_weight)
@@ -491,11 +492,13 @@ class _Model:
         clock: Clock | None = None,
         reserve: float = 0.0,
         pauses: tuple[KnownPause, ...] = (),
+        cuts: bool = True,
     ) -> _Model | None:
         """The model, or None if `clock` (less `reserve`) runs out first: building a model of
-        thousands of tasks takes seconds in Python, more than a short limit allows."""
+        thousands of tasks takes seconds in Python, more than a short limit allows.
+        `cuts=False` leaves out the load cuts (`uncapped` adds them)."""
         try:
-            return cls(problem, hint, lb, clock, reserve, pauses)
+            return cls(problem, hint, lb, clock, reserve, pauses, cuts)
         except _OutOfTime:
             return None
 
@@ -507,8 +510,10 @@ class _Model:
         clock: Clock | None = None,
         reserve: float = 0.0,
         pauses: tuple[KnownPause, ...] = (),
+        cuts: bool = True,
     ) -> None:
         self.problem, self.clock, self.reserve = problem, clock, reserve
+        self.cuts = cuts
         #: True when some agent's travel is left out of the model (too many tasks for a circuit).
         self.travel_relaxed = False
         #: True when a deterministic solve was stopped by the wall clock before its budget.
@@ -545,7 +550,8 @@ class _Model:
         self.makespan = m.new_int_var(self.makespan_low, horizon, "makespan")
         for t in self.task_ids:
             m.add(self.makespan >= self.end[t])
-        self._add_load_cuts(self.running)
+        if cuts:
+            self._add_load_cuts(self.running)
         paused = {p.agent for p in pauses}
         self.twins = [g for g in identical_agents(problem) if not paused & set(g)]
         self._break_symmetry()
@@ -807,6 +813,19 @@ class _Model:
             self.model.add_hint(self.start[tid], ms(e.start))
             for agent, lit in self.options[tid].items():
                 self.model.add_hint(lit, int(agent == e.agent))
+
+    def uncapped(self, hint: list[Entry]) -> _Model | None:
+        """This model with its own makespan range again, the load cuts and `hint`; None if
+        the clock runs out while adding the cuts."""
+        try:
+            if not self.cuts:
+                self._add_load_cuts(self.running)
+                self.cuts = True
+        except _OutOfTime:
+            return None
+        self.set_makespan_domain(self.makespan_low, self.horizon)
+        self.add_hints(hint)
+        return self
 
     def add_hints(self, hint: list[Entry]) -> None:
         """Replace the hint by `hint`'s starts and agents."""
