@@ -279,8 +279,6 @@ def leave_as_found(conditions: Iterable[Condition], world: World) -> list[Condit
 def plan_conditions(conditions: tuple[Condition, ...], world: World) -> TaskGraph:
     """The reduced task graph that takes `world` to a state meeting every condition."""
     key = _state_key(conditions, world)
-    if _RECORDED is not None:
-        _RECORDED.append(key)
     cached = _CACHE.get(key)
     if cached is None:
         cached = _solve(conditions, world)
@@ -291,28 +289,6 @@ def plan_conditions(conditions: tuple[Condition, ...], world: World) -> TaskGrap
 
 
 _CACHE: dict[str, TaskGraph] = {}
-_RECORDED: list[str] | None = None
-
-
-def record_plans() -> None:
-    """Note every plan looked up from now on (made or cached), for `recorded_plans`."""
-    global _RECORDED
-    _RECORDED = []
-
-
-def recorded_plans() -> dict[str, TaskGraph]:
-    """The plans looked up since `record_plans` (and stop noting): a worker process that
-    planned for another process hands them over, which `remember`s them."""
-    global _RECORDED
-    keys, _RECORDED = _RECORDED or [], None
-    return {k: _CACHE[k] for k in keys if k in _CACHE}
-
-
-def remember(plans: dict[str, TaskGraph]) -> None:
-    """Keep plans made elsewhere (`recorded_plans`), so planning the same state here is a look-up."""
-    if len(_CACHE) + len(plans) > 512:
-        _CACHE.clear()
-    _CACHE.update(plans)
 
 
 def clear_caches() -> None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import hashlib
+import logging
 import os
 import pickle
 import signal
@@ -34,6 +35,7 @@ from heron.scene import Scene
 from heron.session import SessionConfig, solve_for
 
 T = TypeVar("T")
+log = logging.getLogger(__name__)
 #: How much lower the solver workers' CPU priority is than the server's (reads first).
 WORKER_NICENESS = 5
 #: Kitchens kept per process, by digest (and their bytes, by object).
@@ -100,7 +102,10 @@ def warm_up_planning() -> None:
     from heron.api import decompose, resolve_scene
     from heron.decompose.planner import clear_caches
 
-    decompose("make a salad", resolve_scene("FloorPlan1", paths=False))
+    try:
+        decompose("make a salad", resolve_scene("FloorPlan1", paths=False))
+    except Exception as exc:  # a warm-up must never keep the server from starting
+        log.warning("the task planner could not be warmed up (%s: %s)", type(exc).__name__, exc)
     clear_caches()
 
 
