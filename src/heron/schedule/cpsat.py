@@ -624,8 +624,10 @@ class _Model:
                     self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
                 )
                 self.x[tid, agent], self.dur[tid, agent], lits[agent] = lit, d, lit
-                release = self.problem.released_at(tid, agent, self.problem.now)
-                held = ms(release) - now if tid in running else max(0, d - ms(task.unattended))
+                if tid in running:
+                    held = ms(self.problem.released_at(tid, agent, self.problem.now)) - now
+                else:
+                    held = max(0, d - ms(task.unattended))
                 self.held[tid, agent] = held
                 if held == d:
                     per_agent[agent].append(iv)
