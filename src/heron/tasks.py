@@ -290,7 +290,9 @@ class TaskGraph(Frozen):
             ) from None
 
     def ids(self) -> list[str]:
-        return [t.id for t in self.tasks]
+        """The sub-task ids in order (unique: validated), from the cached index: a live
+        session asks for them on every tick and read, and each id is formatted anew."""
+        return list(self._by_id)
 
     def digraph(self) -> nx.DiGraph:
         import networkx as nx

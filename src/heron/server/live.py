@@ -19,7 +19,7 @@ change; the server's tick keeps it consistent with the clock (no work per read).
 Nothing heavy runs in the server's interpreter, not even in a thread (a thread holding
 the interpreter stalls the event loop as surely): a new session is decomposed, estimated
 and planned in a solver worker (`make_session`), and what an instruction or a 'drop'
-answer changes is worked out in the planner worker before the event is stored
+answer changes is worked out in a planner worker before the event is stored
 (`work_out_change`, on the session without its history); the session then applies it as
 a look-up (`Session.expect`). Without workers (`workers=0`) both run in a thread.
 """
@@ -486,7 +486,7 @@ class LiveSession:
 
     async def _work_out(self, event: Utterance | Answered) -> None:
         """(Holding the lock, so the state stays as sent.) What an instruction or a 'drop'
-        answer changes, worked out in the planner worker (in a thread without one) and
+        answer changes, worked out in a planner worker (in a thread without one) and
         `expect`ed by the session, so applying it is a look-up; Rejected 422 when it cannot
         be done, 503 when the worker died twice (nothing is stored or changed then)."""
         s = self.session
@@ -499,7 +499,7 @@ class LiveSession:
                 result = await self.planners.run(work_out_change, s.without_history(), event)
         except BrokenProcessPool:
             what = "instruction" if isinstance(event, Utterance) else "answer"
-            why = f"the planner worker process died twice working out this {what}; nothing was stored"
+            why = f"a planner worker process died twice working out this {what}; nothing was stored"
             raise Rejected(503, why + " or changed, send it again") from None
         if isinstance(result, str):
             raise Rejected(422, result)
