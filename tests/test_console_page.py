@@ -180,6 +180,17 @@ def check_goal_change(page) -> None:
     assert page.locator("#changes").get_attribute("aria-live") == "polite"
 
 
+def click_if_still_enabled(page, selector: str) -> None:
+    """Click a button seen enabled; a re-plan may disable it a moment later (the task moved
+    on), and then the caller looks again instead of waiting for it."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.click(selector, timeout=2000)
+    except PlaywrightTimeout:
+        assert page.locator(selector).is_disabled(), f"{selector} is enabled but could not be clicked"
+
+
 def finish(page, server, sid: str) -> None:
     from playwright.sync_api import expect
 
@@ -187,9 +198,9 @@ def finish(page, server, sid: str) -> None:
         if page.locator("#results").is_visible():
             break
         if page.locator("#btn-done").is_enabled():
-            page.click("#btn-done")
+            click_if_still_enabled(page, "#btn-done")
         elif page.locator("#btn-started").is_enabled():
-            page.click("#btn-started")
+            click_if_still_enabled(page, "#btn-started")
         page.wait_for_timeout(100)
     if not page.locator("#results").is_visible():  # say what the session waits for
         st = api_state(server, sid)

@@ -3,7 +3,8 @@
 Every observed task duration (a robot's completion, a person's finish, a xi1 progress
 report, a console event) is one equation
 
-    log(actual / physics estimate) = k[kind] + v[kind, verb] + a[agent] + noise,
+    log(actual / physics estimate) = k[kind] + v[kind, verb] + a[agent]
+                                     + s[kind] * log(estimate / pivot[kind]) + noise,
 
 with a Gaussian prior on each kind factor (the physics model's figures for a kind, an
 arm's speed or a hand's times, are off for all its manipulation verbs alike; cooking
@@ -14,8 +15,12 @@ person or robot against others of its kind) and on the noise
 answer (a small linear solve), so one person putting things down slowly moves the
 human `put_in` factor for everyone of that kind, the human kind factor (so a verb not
 seen yet starts from what the others showed) and that person's own factor, by the
-weights the priors give. No agent is special-cased by id: two humans and two robots
-are learned alike.
+weights the priors give. The slope s (manipulation verbs) is how much the real time
+follows the estimate: the physics estimate counts the carry from where a thing is to
+where it goes, so a far put is estimated long; if the real puts take about the same
+whatever the distance, s goes negative and a long estimate is trusted less, for every
+verb of that kind. No agent is special-cased by id: two humans and two robots are
+learned alike.
 
 `CalibrationStore` keeps posteriors across sessions in SQLite (per agent profile and
 verb), so the next session starts from what the last one learned (plus a drift: a
@@ -52,8 +57,8 @@ class Gaussian(Frozen):
 class DurationLearner(Protocol):
     """What the Session needs from a duration model: a factor per agent and verb, and updates."""
 
-    def factor(self, agent: str, verb: str) -> float:
-        """Multiply the estimator's seconds of `verb` on `agent` by this."""
+    def factor(self, agent: str, verb: str, estimate: float | None = None) -> float:
+        """Multiply the estimator's seconds (`estimate`, the attended part) of `verb` on `agent` by this."""
         ...
 
     def observe(self, key: str, agent: str, verb: str, estimate: float, actual: float) -> None:
@@ -81,15 +86,19 @@ def kind_param(kind: str) -> str:
     return f"kind/{kind}"
 
 
-#: The calibration store's verb column for a kind factor (agent factors use '*').
-ALL_VERBS = "**"
+def slope_param(kind: str) -> str:
+    return f"slope/{kind}"
+
+
+#: The calibration store's verb column for a kind factor and a kind's slope (agent factors use '*').
+ALL_VERBS, SLOPE = "**", "*slope"
 
 
 @dataclass
 class NullLearner:
     """No learning (the full-knowledge oracle): every factor is 1."""
 
-    def factor(self, agent: str, verb: str) -> float:  # noqa: ARG002
+    def factor(self, agent: str, verb: str, estimate: float | None = None) -> float:  # noqa: ARG002
         return 1.0
 
     def observe(self, key: str, agent: str, verb: str, estimate: float, actual: float) -> None:  # noqa: ARG002
@@ -110,10 +119,10 @@ class HierarchicalLearner:
     profiles: dict[str, str] = field(default_factory=dict)
     priors: dict[str, Gaussian] = field(default_factory=dict)
     table: dict = field(default_factory=lambda: data_table("duration_priors.yaml"))
-    _obs: dict[str, tuple[str, str, float]] = field(default_factory=dict)
+    _obs: dict[str, tuple[str, str, float, float]] = field(default_factory=dict)
     _post: dict[str, Gaussian] | None = None
     #: factor() answers since the last observation (a re-plan asks for every task and agent)
-    _factors: dict[tuple[str, str], float] = field(default_factory=dict)
+    _factors: dict[tuple[str, str, float | None], float] = field(default_factory=dict)
 
     @classmethod
     def for_team(cls, team: Team, priors: dict[str, Gaussian] | None = None) -> HierarchicalLearner:
@@ -129,10 +138,20 @@ class HierarchicalLearner:
         own = verb_param(kind, verb), agent_param(self.profile(agent))
         return own if verb in self.table.get("no_kind_factor", ()) else (kind_param(kind), *own)
 
+    def design(self, agent: str, verb: str, estimate: float | None) -> list[tuple[str, float]]:
+        """The parameters of `verb` on `agent` with their weights in log(actual / estimate):
+        1 for each factor; for the kind's slope, the log of `estimate` over the kind's
+        pivot (how much more or less than the estimate a long or short estimate takes)."""
+        row = [(n, 1.0) for n in self.params(agent, verb)]
+        kind = self.kinds[agent]
+        if estimate and estimate > 0 and row[0][0] == kind_param(kind):
+            row.append((slope_param(kind), math.log(estimate / float(self.table["slope_pivot"][kind]))))
+        return row
+
     def kind_of(self, name: str) -> str:
         """The agent kind a parameter belongs to."""
         parts = name.split("/")
-        if parts[0] in ("verb", "kind"):
+        if parts[0] in ("verb", "kind", "slope"):
             return parts[1]
         return next((k for a, k in self.kinds.items() if self.profile(a) == parts[1]), "human")
 
@@ -146,12 +165,14 @@ class HierarchicalLearner:
             return Gaussian(sd=float(sd))
         if parts[0] == "kind":
             return Gaussian(sd=float(self.table["kind_sd"][kind]))
+        if parts[0] == "slope":
+            return Gaussian(sd=float(self.table["slope_sd"][kind]))
         return Gaussian(sd=float(self.table["agent_sd"][kind]))
 
     def observe(self, key: str, agent: str, verb: str, estimate: float, actual: float) -> None:
         if agent not in self.kinds or estimate <= 0 or actual <= 0:
             return
-        self._obs[key] = (agent, verb, math.log(actual / estimate))
+        self._obs[key] = (agent, verb, estimate, math.log(actual / estimate))
         self._post = None
         self._factors.clear()
 
@@ -160,19 +181,19 @@ class HierarchicalLearner:
         if self._post is not None:
             return self._post
         names = list(self.priors)
-        for agent, verb, _ in self._obs.values():
-            names += [n for n in self.params(agent, verb) if n not in names]
+        rows = [(self.design(agent, verb, est), y) for agent, verb, est, y in self._obs.values()]
+        for row, _ in rows:
+            names += [n for n, _ in row if n not in names]
         priors = [self.prior(n) for n in names]
         noise = float(self.table["noise_sd"]) ** 2
         precision = np.diag([1.0 / p.sd**2 for p in priors])
         rhs = np.array([p.mean / p.sd**2 for p in priors])
         index = {n: i for i, n in enumerate(names)}
-        for agent, verb, y in self._obs.values():
-            cols = [index[n] for n in self.params(agent, verb)]
-            for i in cols:
-                rhs[i] += y / noise
-                for j in cols:
-                    precision[i, j] += 1.0 / noise
+        for row, y in rows:
+            for n, xi in row:
+                rhs[index[n]] += xi * y / noise
+                for m, xj in row:
+                    precision[index[n], index[m]] += xi * xj / noise
         cov = np.linalg.inv(precision) if names else np.zeros((0, 0))
         mean = cov @ rhs if names else rhs
         self._post = {
@@ -180,26 +201,27 @@ class HierarchicalLearner:
         }
         return self._post
 
-    def factor(self, agent: str, verb: str) -> float:
+    def factor(self, agent: str, verb: str, estimate: float | None = None) -> float:
         if agent not in self.kinds:
             return 1.0
-        if (agent, verb) not in self._factors:
+        key = (agent, verb, estimate)
+        if key not in self._factors:
             post = self.posterior()
-            logf = sum((post.get(n) or self.prior(n)).mean for n in self.params(agent, verb))
-            self._factors[agent, verb] = math.exp(logf)
-        return self._factors[agent, verb]
+            logf = sum((post.get(n) or self.prior(n)).mean * x for n, x in self.design(agent, verb, estimate))
+            self._factors[key] = math.exp(logf)
+        return self._factors[key]
 
     def counts(self) -> dict[str, int]:
         out: dict[str, int] = {}
-        for agent, verb, _ in self._obs.values():
-            for n in self.params(agent, verb):
+        for agent, verb, est, _ in self._obs.values():
+            for n, _ in self.design(agent, verb, est):
                 out[n] = out.get(n, 0) + 1
         return out
 
 
 class CalibrationStore:
     """Posteriors across sessions in SQLite: one row per (profile, verb); agent rows use verb '*',
-    kind factors (profile = the kind) verb '**'."""
+    kind factors (profile = the kind) verb '**', a kind's slope '*slope'."""
 
     def __init__(self, path: str | Path) -> None:
         self.path = str(path)
@@ -232,6 +254,8 @@ class CalibrationStore:
                 name, extra = agent_param(profile), float(drift.get(kind, 0.0))
             elif verb == ALL_VERBS:
                 name, extra = kind_param(profile), float(drift.get("verb", 0.0))
+            elif verb == SLOPE:
+                name, extra = slope_param(profile), float(drift.get("verb", 0.0))
             else:
                 name, extra = verb_param(profile, verb), float(drift.get("verb", 0.0))
             out[name] = Gaussian(mean=mean, sd=math.sqrt(sd**2 + extra**2))
@@ -244,7 +268,7 @@ class CalibrationStore:
             for name, n in counts.items():
                 belief = post[name]
                 parts = name.split("/")
-                verb = {"verb": parts[-1], "kind": ALL_VERBS}.get(parts[0], "*")
+                verb = {"verb": parts[-1], "kind": ALL_VERBS, "slope": SLOPE}.get(parts[0], "*")
                 profile = parts[1]
                 row = db.execute(
                     "SELECT n, sessions FROM calibration WHERE profile = ? AND verb = ?", (profile, verb)

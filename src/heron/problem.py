@@ -248,6 +248,10 @@ class Problem(Frozen):
     def task(self, task_id: str) -> ProblemTask:
         return self._task_by_id[task_id]
 
+    def find_task(self, task_id: str) -> ProblemTask | None:
+        """The task with this id, or None when the problem has none."""
+        return self._task_by_id.get(task_id)
+
     def agent_ids(self) -> list[str]:
         return [a.id for a in self.agents]
 

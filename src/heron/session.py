@@ -195,7 +195,7 @@ class Session:
         self.initial_graph = self.graph
         if self.learner is None:
             self.learner = HierarchicalLearner.for_team(self.team)
-        self._frozen: dict[tuple[str, str], float] = {}
+        self._frozen: dict[tuple[str, str, float | None], float] = {}
         self.location = {a.id: None for a in self.team.agents}
         self.estimate = self.estimator.estimate(self.graph, self.scene, self.team)
         self.initial = {
@@ -281,11 +281,13 @@ class Session:
         """The learned factor on the estimator's seconds of `task` for `agent`."""
         verb = verb_of(task)
         learner: DurationLearner = self.learner  # type: ignore[assignment]
+        ptask = self.problem.find_task(task)
+        estimate = ptask.attended(agent) if ptask is not None and agent in ptask.duration else None
         if self.config.learn_online:
-            return learner.factor(agent, verb)
-        if (agent, verb) not in self._frozen:
-            self._frozen[agent, verb] = learner.factor(agent, verb)
-        return self._frozen[agent, verb]
+            return learner.factor(agent, verb, estimate)
+        if (agent, verb, estimate) not in self._frozen:
+            self._frozen[agent, verb, estimate] = learner.factor(agent, verb, estimate)
+        return self._frozen[agent, verb, estimate]
 
     def planned_duration(self, task: str, agent: str) -> float:
         """The planner's duration for `task` on `agent`: the estimate with its attended part

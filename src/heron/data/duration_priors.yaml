@@ -35,3 +35,14 @@ drift_sd:
   verb: 0.0
   human: 0.1
   robot: 0.02
+# slope: per kind, how much the actual time follows the estimate beyond the factors:
+#   log(actual / estimate) gains slope[kind] * log(estimate / slope_pivot[kind]) on its
+#   manipulation verbs (those with a kind factor). 0 = proportional to the estimate;
+#   -1 = the same whatever the estimate (e.g. a carry the estimate counts that the real
+#   task does not take). slope_pivot: a typical manipulation estimate of the kind, s.
+slope_sd:
+  human: 0.3
+  robot: 0.3
+slope_pivot:
+  human: 5.0
+  robot: 8.0
