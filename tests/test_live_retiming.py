@@ -126,3 +126,20 @@ def test_static_baselines_keep_their_clock_times(fp1):
     s.start("pickup_Tomato", "human", 0.0)
     s.advance(40.0)
     assert starts(s)["put_Tomato_in_Bowl"] == pytest.approx(10.0)
+
+
+def test_a_late_start_is_planned_from_when_it_began_whether_or_not_the_clock_was_read(fp1):
+    """By hand: the robot starts put_Tomato_in_Bowl (8 s, planned 10-18) at 12, 2 s late. Its
+    plan is 12-20 whether or not the session re-timed to 12 just before (a live server reads
+    the clock before every event, a replay of the same events does not): a restart from a
+    snapshot and a replay of every event hold the same plan."""
+    read, replayed = session(fp1, replan_on=()), session(fp1, replan_on=())
+    for s in (read, replayed):
+        s.finish("human", 10.0)
+    read.advance(12.0)
+    for s in (read, replayed):
+        s.start("put_Tomato_in_Bowl", "robot", 12.0)
+    for s in (read, replayed):
+        entry = s.schedule.entry("put_Tomato_in_Bowl")
+        assert (entry.start, entry.end) == pytest.approx((12.0, 20.0))
+    assert read.schedule.entries == replayed.schedule.entries

@@ -344,6 +344,10 @@ class Session:
         if handler is None:
             raise EventError(f"a Session cannot apply a {event.type!r} event (it is a record, not an input)")
         self.now = max(self.now, event.t)
+        # The plan as of the event's time first: a live session re-times between events
+        # too (`advance`, at whatever moments it is read), and re-timing never moves a task
+        # earlier, so without this step a replay of the same events would hold other times.
+        self._retime()
         try:
             result = handler(event)
         finally:
