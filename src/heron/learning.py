@@ -144,7 +144,8 @@ class HierarchicalLearner:
         pivot (how much more or less than the estimate a long or short estimate takes)."""
         row = [(n, 1.0) for n in self.params(agent, verb)]
         kind = self.kinds[agent]
-        if estimate and estimate > 0 and row[0][0] == kind_param(kind):
+        manipulation = verb not in self.table.get("no_kind_factor", ())
+        if manipulation and estimate is not None and estimate > 0:
             row.append((slope_param(kind), math.log(estimate / float(self.table["slope_pivot"][kind]))))
         return row
 

@@ -303,10 +303,8 @@ class Session:
 
         The learner sees the attended part only: `actual` is that part already when
         `attended`, else the task's unattended seconds are taken off it."""
-        if self.learner is None or task not in self._problem_ids():
-            return
-        ptask = self.problem.task(task)
-        if agent not in ptask.duration:
+        ptask = self.problem.find_task(task)
+        if self.learner is None or ptask is None or agent not in ptask.duration:
             return
         base = ptask.attended(agent)
         if not attended:
@@ -327,7 +325,8 @@ class Session:
 
     def capable_others(self, task: str) -> list[str]:
         """Agents the planner thinks can do `task`, minus everyone who declined it."""
-        base = self.problem.task(task).duration if task in self._problem_ids() else {}
+        ptask = self.problem.find_task(task)
+        base = ptask.duration if ptask is not None else {}
         return [a for a in base if task not in self.declined.get(a, set()) and (task, a) not in self.excluded]
 
     def busy_time(self, kind: str) -> float:
@@ -486,7 +485,7 @@ class Session:
         ex.released = self.now
         self.location[ev.agent] = self._end_location(ev.task)
         self._log(ev)
-        ptask = self.problem.task(ev.task) if ev.task in self._problem_ids() else None
+        ptask = self.problem.find_task(ev.task)
         known = ptask is not None and ptask.unattended > 0 and ptask.attended(ev.agent) > 0
         if known:  # learn from the attended part
             self.observe(ev.task, ev.agent, self.now - ex.start - ex.paused, attended=True)
@@ -497,8 +496,8 @@ class Session:
 
     def _on_departed(self, ev: Departed) -> None:
         self._log(ev)
-        if ev.task in self._problem_ids():
-            self.heading[ev.agent] = (self.problem.task(ev.task).start_location, self.now + ev.travel)
+        if (ptask := self.problem.find_task(ev.task)) is not None:
+            self.heading[ev.agent] = (ptask.start_location, self.now + ev.travel)
 
     def step_replan(self, t: float) -> None:
         """Re-plan now (for step-wise policies that re-decide after every step)."""
@@ -539,10 +538,11 @@ class Session:
         self.excluded.add((task, agent))
         self.execution_failures.append(f"{task} on {agent} at {self.now:.2f}s: {reason}")
         self._log(ev)
-        if task not in self._problem_ids():
+        ptask = self.problem.find_task(task)
+        if ptask is None:
             self._stop(task, f"{task} failed on {agent} ({reason}) and is no longer planned")
             return
-        others = [a for a in self.problem.task(task).duration if (task, a) not in self.excluded]
+        others = [a for a in ptask.duration if (task, a) not in self.excluded]
         if not others:
             self._stop(task, f"{task} failed on {agent} ({reason}) and no other agent can do it; stopping")
             return
@@ -749,13 +749,9 @@ class Session:
         self._replan(ev.reason)
 
     # ------------------------------------------------------------------ planning
-    def _problem_ids(self) -> set[str]:
-        return {t.id for t in self.problem.tasks}
-
     def _end_location(self, task: str) -> str | None:
-        if task in self._problem_ids():
-            return self.problem.task(task).end_location
-        return None
+        ptask = self.problem.find_task(task)
+        return ptask.end_location if ptask is not None else None
 
     def world_after_running(self) -> World:
         """The world as the running tasks will leave it: where a new goal is planned from."""
@@ -943,7 +939,8 @@ class Session:
         return e.replace(start=round(start, 3), end=round(end, 3)) if start > e.start else e
 
     def _unattended(self, task: str) -> float:
-        return self.problem.task(task).unattended if task in self._problem_ids() else 0.0
+        ptask = self.problem.find_task(task)
+        return ptask.unattended if ptask is not None else 0.0
 
     def _stability(self, previous: Schedule, people: list[str], started: set[str]) -> Stability:
         """The previous plan of the tasks not yet started, for the stability objective."""

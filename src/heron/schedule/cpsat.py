@@ -208,10 +208,9 @@ class CpSatScheduler:
         is fixed at it and only the secondary terms are left (salad and pasta 25-35 %
         faster than with the makespan free below the cap); the load cuts, which the tight
         windows make redundant, are left out (5-10 % faster) and added when uncapping.
-        FEASIBLE is a schedule at the
-        optimal makespan, the next solve's hint. INFEASIBLE leaves the model as it was: one
-        grid step more on the makespan's lower bound (10 ms) proves nothing useful and sent
-        CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
+        FEASIBLE is a schedule at the optimal makespan, the next solve's hint. INFEASIBLE
+        leaves the model as it was: one grid step more on the makespan's lower bound (10 ms)
+        proves nothing useful and sent CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
         Returns (the answer or None, the bound, the model to reuse, that schedule)."""
         grid = time_grid(problem)
         cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
