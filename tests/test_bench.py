@@ -391,6 +391,10 @@ def test_calibration_cli_show_and_reset(tmp_path, run_cli):
     assert code == 0, err
     code, shown, _ = run_cli("calibration", "show", "--store", db)
     assert code == 0 and "put_in" in shown and "robot" in shown
+    from heron.learning import SLOPE, CalibrationStore
+
+    slope = next(r[3] for r in CalibrationStore(db).rows() if r[:2] == ("robot", SLOPE))
+    assert f"s = {slope:+.3f}" in shown  # a slope is shown as itself, not as exp(slope) like a factor
     code, said, _ = run_cli("calibration", "reset", "--store", db)
     assert code == 0 and "rows removed" in said
     assert "put_in" not in run_cli("calibration", "show", "--store", db)[1]

@@ -554,7 +554,7 @@ def calibration_show(store: StoreOpt = DEFAULT_STORE) -> None:
     """The learned factors per agent profile and verb (x physics estimate), with their spread."""
     import math
 
-    from heron.learning import CalibrationStore
+    from heron.learning import SLOPE, CalibrationStore
 
     if not store.exists():
         out.print(f"{store}: no calibration yet (empty store); it fills as sessions run", markup=False)
@@ -562,11 +562,16 @@ def calibration_show(store: StoreOpt = DEFAULT_STORE) -> None:
     rows = CalibrationStore(store).rows()
     from rich.table import Table
 
-    table = Table(title=f"Calibration {store}: factor = exp(mean) x the physics estimate")
-    for col in ("profile", "verb", "kind", "factor", "sd (log)", "observations", "sessions"):
+    title = (
+        f"Calibration {store}: factor = exp(mean) x the physics estimate; a '{SLOPE}' row is the"
+        " kind's slope s (log(actual / estimate) gains s x log(estimate / pivot); 0: proportional)"
+    )
+    table = Table(title=title)
+    for col in ("profile", "verb", "kind", "factor or slope", "sd (log)", "observations", "sessions"):
         table.add_column(col)
     for profile, verb, kind, mean, sd, n, sessions in rows:
-        table.add_row(profile, verb, kind, f"{math.exp(mean):.3f}", f"{sd:.3f}", str(n), str(sessions))
+        value = f"s = {mean:+.3f}" if verb == SLOPE else f"{math.exp(mean):.3f}"
+        table.add_row(profile, verb, kind, value, f"{sd:.3f}", str(n), str(sessions))
     out.print(table)
 
 
