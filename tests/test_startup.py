@@ -91,3 +91,21 @@ def test_a_cold_lp_call_out_of_time_returns_the_safe_bound_and_a_later_one_the_l
         [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
     )
     assert proc.stdout.split() == ["0.0", "0", "20.0", "4.0"], proc.stderr
+
+
+def test_solve_prints_plain_lines_without_rich_or_click_and_ids_as_given(tmp_path):
+    # rich turned ':smile:' in an id into an emoji; plain lines need neither rich nor click.
+    problem = tmp_path / "p.json"
+    problem.write_text(
+        json.dumps(
+            {
+                "agents": [{"id": "human", "kind": "human"}],
+                "tasks": [{"id": "say:smile:", "duration": {"human": 2}}],
+            }
+        )
+    )
+    code, modules, out = loaded("solve", str(problem))
+    assert code == 0
+    assert out.splitlines()[-1] == "- say:smile: | human | 0.00 → 2.00"
+    for heavy in ("rich", "click"):
+        assert heavy not in modules, f"heron solve imported {heavy}"

@@ -6,8 +6,6 @@ print it as one line instead of a traceback.
 
 from __future__ import annotations
 
-import difflib
-
 
 class HeronError(Exception):
     """Base class of every error HERON raises on purpose."""
@@ -51,6 +49,8 @@ class InputFileError(HeronError):
 
 def closest_names(name: str, choices: list[str] | tuple[str, ...], limit: int = 8) -> str:
     """Format a short 'did you mean' list for error messages."""
+    import difflib  # only when a name is wrong
+
     close = difflib.get_close_matches(name, list(choices), n=3, cutoff=0.6)
     shown = close + [c for c in sorted(choices) if c not in close]
     text = ", ".join(shown[:limit])

@@ -13,7 +13,6 @@ import json
 import os
 import re
 import stat
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -143,6 +142,8 @@ def probe_folder(folder: Path, what: str) -> None:
     if not folder.is_dir():
         raise OutputPathError(f"{what}: {folder} is not a folder")
     try:
+        import tempfile  # only when writing (2 ms of every start-up)
+
         fd, name = tempfile.mkstemp(dir=folder, prefix=".heron-probe-")
     except OSError as exc:
         raise OutputPathError(f"{what}: cannot write in {folder}: {exc.strerror or exc}") from None
@@ -155,6 +156,8 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path next to `path`; on success it is renamed over `path`, else removed."""
     p = Path(path)
     try:
+        import tempfile
+
         fd, name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
     except OSError as exc:
         raise OutputPathError(f"cannot write {p}: {exc.strerror or exc}") from None

@@ -224,7 +224,9 @@ class CpSatScheduler:
         budget = min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit) if det else min(
             TIGHT_CAP, TIGHT_SHARE * (clock.left() - reserve)
         )
-        status, solver = model.run(budget, 1, self.seed, clock, light=True, deterministic=det)
+        status, solver = model.run(
+            budget, 1, self.seed, clock, light=True, deterministic=det, inprocessing=False
+        )
         if status == cp_model.OPTIMAL and not model.travel_relaxed:
             entries = sequence_travel(problem, model.entries(solver))
             return self._result(problem, entries, True, cap / MS, clock), lb, model, None
@@ -908,6 +910,7 @@ class _Model:
         presolve: bool = True,
         light: bool = False,
         deterministic: bool = False,
+        inprocessing: bool = True,
     ) -> tuple[Any, cp_model.CpSolver]:
         """Solve within `time_limit` and what `clock` leaves; `presolve=False` for the refinement.
 
@@ -915,8 +918,11 @@ class _Model:
         paper's graphs and on random DAGs of up to 40 tasks this proves optimality 1.5-20x
         sooner (the travel-aware salad: 2.7 s -> 0.2 s). Not `max_presolve_iterations=1`:
         with these and a solution hint, OR-Tools 9.15 claims a false optimum
-        (docs/upstream-cpsat-false-optimum.md). CP-SAT's own limit can overrun on large
-        models (loading, presolve), so a timer also stops the search at the deadline.
+        (docs/upstream-cpsat-false-optimum.md). `inprocessing=False` (the capped first
+        solve): no SAT inprocessing (vivification, subsumption between restarts), which on
+        such short searches costs more than it saves (baking: CP-SAT's wall time 13 -> 8 ms,
+        the other paper graphs within noise, 2 cores, 2026). CP-SAT's own limit can overrun
+        on large models (loading, presolve), so a timer also stops the search at the deadline.
         """
         solver = cp_model.CpSolver()
         solver.parameters.cp_model_presolve = presolve
@@ -924,6 +930,8 @@ class _Model:
             solver.parameters.linearization_level = 0
             solver.parameters.cp_model_probing_level = 0
             solver.parameters.symmetry_level = 0
+        if not inprocessing:
+            solver.parameters.use_sat_inprocessing = False
         if deterministic:
             solver.parameters.max_deterministic_time = max(0.01, time_limit)
             wall = clock.left()  # the clock only guards against a hang
