@@ -176,9 +176,10 @@ def pct(values: list[float], q: float) -> float:
     return statistics.quantiles(values, n=100, method="inclusive")[int(q) - 1]
 
 
-def children_cpu() -> float:
-    """CPU seconds of the ended child processes (the server, with its workers) so far."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+def cpu(who: int) -> float:
+    """CPU seconds so far of this process (RUSAGE_SELF: the client, all 50 people) or of its
+    ended children (RUSAGE_CHILDREN: the server, with its workers)."""
+    usage = resource.getrusage(who)
     return usage.ru_utime + usage.ru_stime
 
 
@@ -257,9 +258,9 @@ def main() -> None:
         table.add_column(col)
     notes = []
     for speed in (float(v) for v in args.speeds.split(",")):
-        load, cpu = os.getloadavg()[0], children_cpu()
+        load, server, client = os.getloadavg()[0], cpu(resource.RUSAGE_CHILDREN), cpu(resource.RUSAGE_SELF)
         finished, lat, wall = measure(args.sessions, speed, args.timeout)
-        cpu = children_cpu() - cpu
+        server, client = cpu(resource.RUSAGE_CHILDREN) - server, cpu(resource.RUSAGE_SELF) - client
         new = "<= 100 ms" if speed <= 10 else "-"
         rows = (
             ("event -> answer (re-timed plan)", lat.answer, new),
@@ -268,7 +269,7 @@ def main() -> None:
         )
         notes.append(
             f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
-            f"server CPU (with its workers) {cpu:.1f} s; "
+            f"server CPU (with its workers) {server:.1f} s, client CPU {client:.1f} s in {wall:.0f} s; "
             f"re-plans by trigger {dict(lat.triggers.most_common())}; "
             f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; answer p50/max ms by event: "
             + ", ".join(

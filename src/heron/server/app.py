@@ -13,12 +13,14 @@ described by /openapi.json.
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 import os
 import sys
 import time
 import uuid
-from contextlib import asynccontextmanager
+from collections.abc import AsyncIterator, Callable
+from contextlib import AbstractAsyncContextManager, asynccontextmanager
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any, Literal
@@ -34,6 +36,7 @@ from heron.limits import limit
 from heron.scene import bundled_scene_names
 from heron.server.guards import add_error_handlers, add_login, archive_finished, archive_seconds
 from heron.server.live import LiveSession, Rejected, Solvers, make_session, scene_dishes
+from heron.server.reads import LONG_POLL, FastReads
 from heron.server.security import LOOPBACK_HOSTS, Guard
 from heron.server.store import EventStore
 from heron.server.workers import warm_up_planning
@@ -192,7 +195,7 @@ class Console:
             raise HTTPException(404, f"unknown session {sid[:40]!r}; create one with POST /api/sessions")
         return self.sessions[sid]
 
-    async def create(self, body: NewSession) -> str:
+    async def create(self, body: NewSession) -> bytes:
         """A new session; its state as JSON."""
         sid = uuid.uuid4().hex[:12]
         spec = {"goal": body.goal, "scene": body.scene, "speed": self.speed}
@@ -207,7 +210,7 @@ class Console:
         await asyncio.to_thread(self.store.create, sid, spec, live.created)
         self.sessions[sid] = live
         live.start_robot()
-        return live.snapshot()
+        return live.state_json()
 
 
 def create_app(
@@ -230,35 +233,16 @@ def create_app(
     planners = Solvers(min(PLANNERS, os.cpu_count() or 1), niceness=0) if workers != 0 else None
     after = archive_after if archive_after is not None else archive_seconds()
     console = Console(EventStore(db), speed, executor, team, solvers, after, planners=planners)
-    background: set[asyncio.Task] = set()
-
-    @asynccontextmanager
-    async def lifespan(app: FastAPI):  # noqa: ARG001
-        switch = sys.getswitchinterval()
-        sys.setswitchinterval(SWITCH_SECONDS)
-        if solvers is not None and planners is not None:
-            await asyncio.to_thread(warm_up_planning)  # before the workers fork: they inherit it
-            await asyncio.to_thread(solvers.warm)
-            await asyncio.to_thread(planners.warm)
-        console.rebuild()
-        task = asyncio.get_running_loop().create_task(console.ticker())
-        background.add(task)
-        yield
-        task.cancel()
-        for pool in (solvers, planners):
-            if pool is not None:
-                pool.close()
-        console.store.close()  # what is queued reaches the disk
-        sys.setswitchinterval(switch)
-
     app = FastAPI(
         title="HERON console",
         version="0.1.0",
-        lifespan=lifespan,
+        lifespan=_lifespan(console),
         description="Plan, run and re-plan a human-robot kitchen session live.",
         docs_url=None,
         redoc_url=None,
     )
+    # inside the Guard (added after it: the last added runs first), in front of FastAPI
+    app.add_middleware(FastReads, lookup=console.sessions.get)
     app.add_middleware(
         Guard, token=token, loopback_only=host in LOOPBACK_HOSTS, max_body=int(limit("max_body_bytes"))
     )
@@ -267,6 +251,39 @@ def create_app(
     _page_routes(app)
     _session_routes(app, console)
     return app
+
+
+def _lifespan(console: Console) -> Callable[[FastAPI], AbstractAsyncContextManager[None]]:
+    """Start (warm the workers, rebuild the sessions, tick) and stop the console."""
+    solvers, planners = console.solvers, console.planners
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_SECONDS)
+        if solvers is not None and planners is not None:
+            await asyncio.to_thread(warm_up_planning)  # before the workers fork: they inherit it
+        # Modules and warm-up live as long as the server: freeze them, so a full collection
+        # does not scan them (about 150,000 objects, a 60 ms pause idle, more under load).
+        gc.collect()
+        gc.freeze()
+        if solvers is not None and planners is not None:
+            await asyncio.to_thread(solvers.warm)
+            await asyncio.to_thread(planners.warm)
+        console.rebuild()
+        task = asyncio.get_running_loop().create_task(console.ticker())
+        try:
+            yield
+        finally:
+            task.cancel()
+            for pool in (solvers, planners):
+                if pool is not None:
+                    pool.close()
+            console.store.close()  # what is queued reaches the disk
+            sys.setswitchinterval(switch)
+            gc.unfreeze()
+
+    return lifespan
 
 
 def _page_routes(app: FastAPI) -> None:
@@ -316,11 +333,12 @@ def _session_routes(app: FastAPI, console: Console) -> None:
     @app.get("/api/sessions/{sid}")
     async def state(sid: str, newer_than: int | None = None) -> Response:
         """The session's state; with `newer_than=VERSION`, once it is newer than that version
-        (at most 10 s later): long polling, for a client without server-sent events."""
+        (at most 10 s later): long polling, for a client without server-sent events. (A live
+        session's reads are answered by `FastReads` before they get here, the same way.)"""
         live = console.get(sid)
         if newer_than is not None:
-            await live.changed(newer_than, timeout=10.0)
-        return Response(live.snapshot(), media_type="application/json")
+            await live.changed(newer_than, timeout=LONG_POLL)
+        return Response(live.state_json(), media_type="application/json")
 
     @app.get("/api/sessions/{sid}/schedule")
     async def schedule(sid: str) -> dict:
@@ -333,7 +351,8 @@ def _session_routes(app: FastAPI, console: Console) -> None:
         answer once that re-plan is installed."""
         live = console.get(sid)
         try:
-            return Response(await live.apply(event_data(body), wait), media_type="application/json")
+            answer = await live.apply(event_data(body), wait)
+            return Response(answer, media_type="application/json")
         except Rejected as exc:
             raise HTTPException(exc.status, str(exc)) from None
 
@@ -341,24 +360,25 @@ def _session_routes(app: FastAPI, console: Console) -> None:
 
 
 def _stream_route(app: FastAPI, console: Console) -> None:
-    """A session's states as server-sent events, one each time it changes (keep-alives between)."""
+    """A session's states as server-sent events, one each time it changes or its plan is
+    re-timed to the clock (keep-alives between)."""
 
     @app.get("/api/sessions/{sid}/stream")
     async def stream(sid: str, request: Request) -> StreamingResponse:
         live = console.get(sid)
 
         async def events():
-            version = -1
+            stamp = -1
             while not await request.is_disconnected():
-                await live.changed(version, timeout=10.0)
-                if live.version != version:
+                await live.moved(stamp, timeout=10.0)
+                if live.stamp != stamp:
+                    stamp = live.stamp
                     data = live.snapshot()
-                    version = live.version
-                    yield f"event: state\nid: {version}\ndata: {data}\n\n"
+                    yield f"event: state\nid: {live.version}\ndata: {data}\n\n"
                     await asyncio.sleep(STREAM_GAP)  # a plan sliding with the clock changes all the time
                 else:
                     yield ": keep-alive\n\n"
-                if live.session.finished() and version == live.version:
+                if live.session.finished() and stamp == live.stamp:
                     await asyncio.sleep(0.5)
 
         return StreamingResponse(

@@ -125,6 +125,11 @@ def _parsed(event: dict) -> InputEvent:
         raise Rejected(422, str(exc)) from None
 
 
+def _settle(fut: asyncio.Future) -> None:
+    if not fut.done():
+        fut.set_result(None)
+
+
 def clock_text(seconds: float) -> str:
     """Session seconds as m:ss (what the page shows on its time axis)."""
     whole = max(0, round(seconds))
@@ -206,11 +211,15 @@ class LiveSession:
     #: Applied events (input and re-timing) and the count the installed plan was solved for.
     gen: int = 0
     planned_gen: int = 0
-    _snapshot: str = "{}"
+    #: The state as JSON without `now`, made at the first read after a change (None: not yet).
+    _snapshot: bytes | None = None
     _snapshot_now: float = 0.0
+    #: Counts every change the page draws: `version`'s and the plan's re-timing to the clock.
+    stamp: int = 0
     #: Plain-words summary of each re-plan solved live (what the page reads out).
     changes: list[dict] = field(default_factory=list)
     _waiters: list[asyncio.Future] = field(default_factory=list)
+    _watchers: list[asyncio.Future] = field(default_factory=list)
     _robot_task: asyncio.Task | None = None
     _solving: asyncio.Task | None = None
     _background: set[asyncio.Task] = field(default_factory=set)
@@ -294,14 +303,22 @@ class LiveSession:
         }
 
     def _refresh(self) -> None:
-        self._snapshot = json.dumps(self._state())
-        self._snapshot_now = self.session.now
+        """The state changed: its JSON is made again when it is next read (a session re-timed
+        on every tick is serialised as often as it is read, not once per tick)."""
+        self._snapshot = None
 
-    def snapshot(self) -> str:
+    def state_json(self) -> bytes:
         """The state as JSON with the `now` it is consistent with: the last change or tick
         (the server ticks every session a few times a second; the page moves its "now" line
-        in between). No work beyond joining two strings, so reads never wait for anything."""
-        return f'{{"now": {json.dumps(round(self._snapshot_now, 3))}, {self._snapshot[1:]}'
+        in between). Made once per change; a read joins two byte strings."""
+        if self._snapshot is None:
+            self._snapshot = json.dumps(self._state()).encode()[1:]
+            self._snapshot_now = self.session.now
+        return b'{"now": %s, %s' % (json.dumps(round(self._snapshot_now, 3)).encode(), self._snapshot)
+
+    def snapshot(self) -> str:
+        """`state_json()` as text."""
+        return self.state_json().decode()
 
     def state(self) -> dict:
         return json.loads(self.snapshot())
@@ -325,52 +342,88 @@ class LiveSession:
             self._store(event)
         if produced:
             self.gen += 1
-        if (s.schedule, len(s.events)) != before:
-            self._changed()
+        self._moved(before)
+        self._solve_pending()  # also what an event that was then refused left pending
         self._snapshot_now = t
         return True
 
+    def _moved(self, before: tuple[Schedule, int], solve: bool = True) -> None:
+        """After time passed (the plan and event count were `before`): a new version if events
+        were applied, else a re-timing if the plan moved (the stream sends it; long polls and
+        the robot wait for versions: re-timing to the clock is not news to them)."""
+        s = self.session
+        if len(s.events) != before[1]:
+            self._changed(solve)
+        elif s.schedule is not before[0]:
+            self.stamp += 1
+            self._refresh()
+            self._wake(self._watchers)
+
     async def changed(self, version: int, timeout: float = 15.0) -> None:
         """Wait until the state is newer than `version` (or the timeout)."""
-        if self.version > version:
-            return
-        fut = asyncio.get_running_loop().create_future()
-        self._waiters.append(fut)
-        try:
-            # asyncio.wait, not wait_for: Python 3.11's wait_for can swallow a cancellation that
-            # comes as the future completes, and a loop around this then never ends on shutdown.
-            await asyncio.wait({fut}, timeout=timeout)
-        finally:
-            with contextlib.suppress(ValueError):
-                self._waiters.remove(fut)
+        if self.version <= version:
+            await self._wait(self._waiters, timeout)
 
-    def _changed(self) -> None:
-        """After any change: solve what is pending, refresh the snapshot, wake the listeners."""
+    async def moved(self, stamp: int, timeout: float = 15.0) -> None:
+        """Wait until the page has something new to draw since `stamp` (or the timeout)."""
+        if self.stamp <= stamp:
+            await self._wait(self._watchers, timeout)
+
+    @staticmethod
+    async def _wait(waiters: list[asyncio.Future], timeout: float) -> None:
+        """Wait to be woken (`_wake`) or for `timeout` seconds; a cancellation goes through."""
+        loop = asyncio.get_running_loop()
+        fut = loop.create_future()
+        waiters.append(fut)
+        timer = loop.call_later(timeout, _settle, fut)
+        try:
+            await fut
+        finally:
+            timer.cancel()
+            with contextlib.suppress(ValueError):
+                waiters.remove(fut)
+
+    @staticmethod
+    def _wake(waiters: list[asyncio.Future]) -> None:
+        for fut in waiters[:]:
+            _settle(fut)
+        waiters.clear()
+
+    def _changed(self, solve: bool = True) -> None:
+        """After any change: solve what is pending (unless an event holding the lock is about
+        to add to it), mark the snapshot stale, wake the listeners."""
+        if solve:
+            self._solve_pending()
+        self.version += 1
+        self.stamp += 1
+        self._refresh()
+        self._wake(self._waiters)
+        self._wake(self._watchers)
+
+    def _solve_pending(self) -> None:
+        """Start this session's solve loop if a re-plan is pending and none runs."""
         if self.session.pending and self.solvers is not None and self._solving is None:
             self._solving = asyncio.get_running_loop().create_task(self._solve_loop())
-        self.version += 1
-        self._refresh()
-        waiters, self._waiters = self._waiters, []
-        for fut in waiters:
-            if not fut.done():
-                fut.set_result(None)
 
     async def _solve_loop(self) -> None:
         """One solve in flight per session. A result overtaken by a newer request is dropped
         and solved again for the newest state, but only once in a row: the next one is
-        installed even if overtaken, so a stream of re-timing reports cannot starve the plan."""
+        installed even if overtaken, so a stream of re-timing reports cannot starve the plan.
+        The request is built once a worker is free for it (`Solvers.turn`): it is the newest
+        state, and fifty sessions asking at once do not build fifty requests on the loop."""
         s = self.session
         assert self.solvers is not None
         dropped = False
         try:
             while s.pending:
-                asked, gen = len(s.pending), self.gen
-                problem, hint = s.plan_request()
-                try:
-                    schedule = await self.solvers.solve(s.config, problem, hint)
-                except Exception as exc:  # the server must outlive a broken solve
-                    reason = f"solver crashed: {exc}"
-                    schedule = Schedule(status="UNKNOWN", solver=s.config.solver, reason=reason)
+                async with self.solvers.turn():
+                    asked, gen = len(s.pending), self.gen
+                    problem, hint = s.plan_request()
+                    try:
+                        schedule = await self.solvers.solve(s.config, problem, hint)
+                    except Exception as exc:  # the server must outlive a broken solve
+                        reason = f"solver crashed: {exc}"
+                        schedule = Schedule(status="UNKNOWN", solver=s.config.solver, reason=reason)
                 async with self.lock:
                     if len(s.pending) > asked and not dropped:
                         dropped = True
@@ -457,7 +510,7 @@ class LiveSession:
         elif event["type"] == "question_answered" and task not in s.questions:
             raise Rejected(409, f"no open question about {task!r}")
 
-    async def apply(self, event: dict, wait: bool = False) -> str:
+    async def apply(self, event: dict, wait: bool = False) -> bytes:
         """Validate, persist (before acknowledging), then feed the session; returns the new
         state (JSON). Its schedule is the plan re-timed to the event (`replanning` says a
         re-plan is being solved); `wait`: answer once that re-plan is installed instead."""
@@ -482,7 +535,7 @@ class LiveSession:
             gen = self.gen
         if wait:
             await self._planned(gen)
-        return self.snapshot()
+        return self.state_json()
 
     async def _work_out(self, event: Utterance | Answered) -> None:
         """(Holding the lock, so the state stays as sent.) What an instruction or a 'drop'
@@ -506,11 +559,14 @@ class LiveSession:
         s.expect(event, result)
 
     def _advance_locked(self) -> None:
-        """`tick` for a holder of the lock: bring the plan to now before a new event."""
-        t = self.clock()
-        for produced in [*self._end_processes(t), *self.session.advance(t)]:
+        """`tick` for a holder of the lock: bring the plan to now before a new event (its
+        re-plans are solved with the event's, or from the next tick if it is refused)."""
+        t, s = self.clock(), self.session
+        before = (s.schedule, len(s.events))
+        for produced in [*self._end_processes(t), *s.advance(t)]:
             self._store(produced)
             self.gen += 1
+        self._moved(before, solve=False)
 
     def _released_instead(self, event: dict) -> dict:
         """The person's "done" with a task that goes on by itself (a pot on the burner) means

@@ -121,6 +121,16 @@ class Solvers:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self.niceness = niceness
         self._pool: ProcessPoolExecutor | None = None
+        self._turns: tuple[asyncio.AbstractEventLoop, asyncio.Semaphore] | None = None
+
+    def turn(self) -> asyncio.Semaphore:
+        """One of `workers` turns (`async with`), taken in order of asking: a caller that
+        builds its work only once it holds one builds it from the newest state, when a
+        worker is free for it, not all at once."""
+        loop = asyncio.get_running_loop()
+        if self._turns is None or self._turns[0] is not loop:
+            self._turns = (loop, asyncio.Semaphore(self.workers))
+        return self._turns[1]
 
     def _get(self) -> ProcessPoolExecutor:
         if self._pool is None:

@@ -87,7 +87,9 @@
   }
 
   function update(next) {
-    if (state && next.id === state.id && next.version < state.version) return;  // an older answer
+    // an older answer (a re-timing to the clock keeps the version: then the older now is older)
+    if (state && next.id === state.id && (next.version < state.version ||
+        (next.version === state.version && next.now < state.now && !next.finished))) return;
     state = next; received = performance.now(); render();
   }
 
