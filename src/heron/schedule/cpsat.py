@@ -56,6 +56,12 @@ MEDIUM_SEARCH_SHARE = 0.1
 #: 2.5 ms each on an idle core, 2026).
 RANDOM_SHARE = 0.5
 CLIMB_TASKS_PER_AGENT = 8
+#: Medium models with many tasks per agent (`CpSatScheduler._lns_mode`): the share of the
+#: time left for randomized list schedules, then for HERON's large-neighbourhood search
+#: (heron.schedule.lns), and of CP-SAT's last solve for the secondary terms. 100 x 10 at
+#: 2 s: 237.3 -> 221.7-226.2, 100 x 5 369.7 -> 366.9, 50 x 5 182.9 -> 177.5-179.7
+#: (2 cores, load 3.7-5.1, 2026).
+LNS_RANDOM_SHARE, LNS_OWN_SHARE, LNS_SECONDARY_SHARE = 0.25, 0.6, 0.15
 GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
@@ -191,6 +197,8 @@ class CpSatScheduler:
             model = model.uncapped(hint_entries)
         elif clock.left() >= reserve + floor:
             model = _Model.build(problem, hint_entries, lb, clock, reserve)
+            if model is not None and self._lns_mode(problem):
+                model.add_hints(hint_entries, complete=True)  # CP-SAT's LNS starts from it
         if model is None or clock.left() < reserve + floor:
             why = "too little time left to build and load the CP-SAT model"
             return self._fallback(problem, best, lb, clock, why)
@@ -249,19 +257,23 @@ class CpSatScheduler:
             best = min(best, guided, key=lambda es: span_of(problem, es))
         best = self._randomized(problem, preference, time_limit, clock, (best, one))
         seconds = None if det else clock.left() * self._search_share(problem)
-        if seconds is not None and seconds < 1.5 * one:
-            return lb, best
-        from heron.schedule.search import search_assignment  # large models only (networkx)
+        if seconds is None or seconds >= 1.5 * one:
+            from heron.schedule.search import search_assignment  # large models only (networkx)
 
-        searched = search_assignment(
-            problem,
-            seconds=seconds,
-            moves=self._search_moves(time_limit, len(problem.open_tasks())),
-            seed=self.seed,
-            preference=preference,
-            lp_cost=lp_cost,
-        )
-        return lb, min(best, searched, key=lambda es: span_of(problem, es))
+            searched = search_assignment(
+                problem,
+                seconds=seconds,
+                moves=self._search_moves(time_limit, len(problem.open_tasks())),
+                seed=self.seed,
+                preference=preference,
+                lp_cost=lp_cost,
+            )
+            best = min(best, searched, key=lambda es: span_of(problem, es))
+        if self._lns_mode(problem):
+            from heron.schedule.lns import improve
+
+            best = improve(problem, best, lb, clock, LNS_OWN_SHARE * clock.left(), self.seed)
+        return lb, best
 
     def _randomized(
         self,
@@ -276,7 +288,8 @@ class CpSatScheduler:
         fits in it, or a number of them (deterministic mode)."""
         best, one = plain
         tasks = len(problem.open_tasks())
-        share = self._random_share(tasks, len(free_from(problem)))
+        lns = self._lns_mode(problem)
+        share = LNS_RANDOM_SHARE if lns else self._random_share(tasks, len(free_from(problem)))
         if not share or (not self.deterministic and share * clock.left() <= 6 * one):
             return best
         if self.deterministic:
@@ -300,8 +313,7 @@ class CpSatScheduler:
         refinement with the makespan fixed, on large ones)."""
         small = len(model.task_ids) <= SMALL_TASKS
         secondary = self.balance_weight > 0 or self.switch_weight > 0
-        light = len(model.task_ids) <= MEDIUM_TASKS
-        workers = 1 if light else self.workers
+        light, workers, lns = self._search_mode(problem, len(model.task_ids))
         det = self.deterministic
         budget = time_limit if self.deterministic else clock.left() - reserve
         if small or not secondary:
@@ -310,9 +322,8 @@ class CpSatScheduler:
             status, solver = model.run(budget, workers, self.seed, clock, light=light, deterministic=det)
         else:
             model.minimise_makespan()
-            scale = 1
-            first = budget * (1.0 - self.secondary_share)
-            status, solver = model.run(first, workers, self.seed, clock, light=light, deterministic=det)
+            scale, first = 1, budget * (1.0 - (LNS_SECONDARY_SHARE if lns else self.secondary_share))
+            status, solver = model.run(first, workers, self.seed, clock, True, light, det, lns=lns)
         if status == cp_model.INFEASIBLE:
             return infeasible(
                 problem,
@@ -346,6 +357,26 @@ class CpSatScheduler:
         if not proven and small and (det or clock.left() > 0.5):
             bound = max(bound, lower_bound(problem, lp_seconds=None if det else 0.2 * clock.left()))
         return self._result(problem, entries, proven, bound, clock, GUARD_REASON if model.guard_hit else None)
+
+    def _search_mode(self, problem: Problem, tasks: int) -> tuple[bool, int, bool]:
+        """(light, workers, LNS only) of the makespan solve. Medium models: the light search
+        on one worker, which proves 50 x 10 optimal within 1 s; in `_lns_mode` CP-SAT's
+        large-neighbourhood workers alone, on all workers (its light search found nothing
+        better than its hint on 100 x 10 in 0.6 s; its LNS workers 227-228.5 in 1.2 s from
+        the same hint, 2 cores, load 2.2, 2026)."""
+        light = tasks <= MEDIUM_TASKS
+        if self._lns_mode(problem):
+            return False, self.workers, True
+        return light, 1 if light else self.workers, False
+
+    def _lns_mode(self, problem: Problem) -> bool:
+        """Medium models with many tasks per agent (those that get randomized list
+        schedules), outside deterministic mode and the stability objective: shorter list
+        schedules, then HERON's large-neighbourhood search, then CP-SAT's LNS workers."""
+        tasks = len(problem.open_tasks())
+        medium = SMALL_TASKS < tasks <= MEDIUM_TASKS
+        many = self._random_share(tasks, len(free_from(problem))) > 0
+        return not self.deterministic and medium and many and problem.stability is None
 
     def _result(
         self,
@@ -541,6 +572,8 @@ class _Model:
         #: Per agent with a circuit: its arcs (from task or None = start, to task, literal).
         self.chains: dict[str, list[tuple[str | None, str | None, Any]]] = {}
         self.paused = {p.agent for p in pauses}
+        #: The load cuts' "agent takes a new task" literals.
+        self.used: dict[str, cp_model.IntVar] = {}
         self._pause_literals(pauses)
         self._add_tasks()
         for a, b in problem.open_deps():
@@ -699,7 +732,7 @@ class _Model:
             load = [self.held[k] * lit for k, lit in self.x.items() if k[1] == agent and k[0] not in running]
             if not load:
                 continue
-            used = m.new_bool_var(f"used[{agent}]")
+            used = self.used[agent] = m.new_bool_var(f"used[{agent}]")
             for (t, a), lit in self.x.items():
                 if a == agent and t not in running:
                     m.add_implication(lit, used)
@@ -803,19 +836,39 @@ class _Model:
         if len(intervals) > 1:
             m.add_no_overlap(intervals)
 
-    def _hint(self, hint: list[Entry], check: bool = True) -> None:
-        """Hint `hint`'s starts and agents (`check`: stop if the build's clock runs out)."""
+    def _hint(self, hint: list[Entry], check: bool = True, complete: bool = False) -> None:
+        """Hint `hint`'s starts and agents (`check`: stop if the build's clock runs out);
+        `complete`: its ends, the makespan and the load cuts' `used` too, so that without
+        twins or travel CP-SAT takes the hint as a solution at once instead of repairing it.
+        Written to the proto in one go (`add_hint` costs ~15 us a call)."""
         hint = canonical(hint, self.twins, [t for t in self.task_ids if t not in self.running])
         by_task = {e.task: e for e in hint}
+        index: list[int] = []
+        values: list[int] = []
         for n, tid in enumerate(self.task_ids):
             if check and n % 64 == 0:
                 self._check_clock()
             e = by_task.get(tid)
             if e is None:
                 continue
-            self.model.add_hint(self.start[tid], ms(e.start))
+            index.append(self.start[tid].index)
+            values.append(ms(e.start))
+            if complete:
+                index.append(self.end[tid].index)
+                values.append(ms(e.end))
             for agent, lit in self.options[tid].items():
-                self.model.add_hint(lit, int(agent == e.agent))
+                index.append(lit.index)
+                values.append(int(agent == e.agent))
+        if complete and len(by_task) == len(self.task_ids):
+            index.append(self.makespan.index)
+            values.append(max(ms(e.end) for e in hint))
+            busy = {e.agent for e in hint if e.task not in self.running}
+            for agent, used in self.used.items():
+                index.append(used.index)
+                values.append(int(agent in busy))
+        proto = self.model.proto.solution_hint
+        proto.vars.extend(index)
+        proto.values.extend(values)
 
     def uncapped(self, hint: list[Entry]) -> _Model | None:
         """This model with its own makespan range again, the load cuts and `hint`; None if
@@ -830,10 +883,10 @@ class _Model:
         self.add_hints(hint)
         return self
 
-    def add_hints(self, hint: list[Entry]) -> None:
-        """Replace the hint by `hint`'s starts and agents."""
+    def add_hints(self, hint: list[Entry], complete: bool = False) -> None:
+        """Replace the hint by `hint`'s starts and agents (`complete`: see `_hint`)."""
         self.model.clear_hints()  # type: ignore[no-untyped-call]
-        self._hint(hint, check=False)
+        self._hint(hint, check=False, complete=complete)
 
     def set_makespan_domain(self, low: int, high: int) -> None:
         """The makespan's range in ms, at least `makespan_low` (the proto domain is edited)."""
@@ -911,6 +964,7 @@ class _Model:
         light: bool = False,
         deterministic: bool = False,
         inprocessing: bool = True,
+        lns: bool = False,
     ) -> tuple[Any, cp_model.CpSolver]:
         """Solve within `time_limit` and what `clock` leaves; `presolve=False` for the refinement.
 
@@ -932,6 +986,8 @@ class _Model:
             solver.parameters.symmetry_level = 0
         if not inprocessing:
             solver.parameters.use_sat_inprocessing = False
+        if lns:  # large-neighbourhood workers only: no proof, better schedules (`_search_mode`)
+            solver.parameters.use_lns_only = True
         if deterministic:
             solver.parameters.max_deterministic_time = max(0.01, time_limit)
             wall = clock.left()  # the clock only guards against a hang

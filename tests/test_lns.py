@@ -1,0 +1,69 @@
+"""HERON's large-neighbourhood search (heron.schedule.lns): never invalid, never worse
+than its start, never below the optimum, and it finds what a hand count gives."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+
+from heron.problem import Entry, Problem, Schedule, schedule_violations
+from heron.schedule.common import Clock, lower_bound, span_of
+from heron.schedule.greedy import greedy_entries
+from heron.schedule.lns import improve, neighbourhood
+from tests.exact_reference import exact_makespan
+from tests.test_schedule_property import TOL, problems
+
+
+def as_schedule(problem: Problem, entries: list[Entry]) -> Schedule:
+    span = span_of(problem, entries)
+    return Schedule(status="FEASIBLE", solver="lns", makespan=span, entries=tuple(entries))
+
+
+def test_five_tasks_all_on_one_agent_are_split_into_the_optimum_by_hand():
+    # Two agents, both can do every task; 3 + 3 + 2 + 2 + 2 = 12 s of work. The start has
+    # everything on the human one after another (12 s); the optimum is 3 + 3 on one agent
+    # and 2 + 2 + 2 on the other: 6 s, which is also the lower bound (12 s / 2 agents).
+    sizes = {"a": 3.0, "b": 3.0, "c": 2.0, "d": 2.0, "e": 2.0}
+    problem = Problem.model_validate(
+        {
+            "agents": [{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}],
+            "tasks": [{"id": t, "duration": {"human": d, "robot": d}} for t, d in sizes.items()],
+        }
+    )
+    start, t = [], 0.0
+    for task, d in sizes.items():
+        start.append(Entry(task=task, agent="human", start=t, end=t + d))
+        t += d
+    assert span_of(problem, start) == 12.0
+    found = improve(problem, start, 6.0, Clock(10.0), 5.0, seed=0)
+    assert schedule_violations(problem, as_schedule(problem, found)) == []
+    assert span_of(problem, found) == 6.0
+    on_robot = sorted(e.task for e in found if e.agent == "robot")
+    assert on_robot in (["a", "b"], ["c", "d", "e"])
+
+
+def test_a_neighbourhood_is_as_large_as_asked_made_of_movable_tasks_and_seeded():
+    entries = [Entry(task=f"t{i}", agent=("h", "r")[i % 2], start=float(i), end=i + 1.0) for i in range(12)]
+    movable = [f"t{i}" for i in range(12) if i != 5]
+    for step in range(6):  # every kind, twice
+        first = neighbourhood(entries, movable, 4, np.random.default_rng(7), step)
+        again = neighbourhood(entries, movable, 4, np.random.default_rng(7), step)
+        assert first == again
+        assert first <= set(movable) and len(first) == 4
+    window = neighbourhood(entries, movable, 4, np.random.default_rng(1), 0)
+    starts = sorted(int(t[1:]) for t in window)  # consecutive by start among the movable ones
+    assert [movable.index(f"t{i}") for i in starts] == list(
+        range(movable.index(f"t{starts[0]}"), movable.index(f"t{starts[0]}") + 4)
+    )
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(problems())
+def test_improving_a_greedy_schedule_keeps_it_valid_and_between_the_optimum_and_the_start(problem):
+    optimum = exact_makespan(problem)
+    if optimum is None or not problem.open_tasks():
+        return
+    start = greedy_entries(problem)
+    found = improve(problem, start, lower_bound(problem, lp=False), Clock(5.0), 0.15, seed=3)
+    assert schedule_violations(problem, as_schedule(problem, found)) == []
+    assert optimum - TOL <= span_of(problem, found) <= span_of(problem, start) + 1e-9
