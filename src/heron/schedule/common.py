@@ -397,8 +397,9 @@ def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
         prev: str | None = None
         for e in seq:
             task = problem.task(e.task)
-            travel = 0.0 if e.task in running else problem.travel_time(agent, prev, task.start_location)
-            out.append(e.replace(travel=round(travel, 3)))
+            trip = 0.0 if e.task in running else problem.travel_time(agent, prev, task.start_location)
+            travel = round(trip, 3)
+            out.append(e if e.travel == travel else e.replace(travel=travel))  # a copy only if it changes
             if e.task not in released:
                 prev = task.end_location
     return out

@@ -866,9 +866,10 @@ class _Model:
             for agent, used in self.used.items():
                 index.append(used.index)
                 values.append(int(agent in busy))
-        proto = self.model.proto.solution_hint
-        proto.vars.extend(index)
-        proto.values.extend(values)
+        if index:  # an empty hint stays absent (even an empty one changes CP-SAT's start)
+            proto = self.model.proto.solution_hint
+            proto.vars.extend(index)
+            proto.values.extend(values)
 
     def uncapped(self, hint: list[Entry]) -> _Model | None:
         """This model with its own makespan range again, the load cuts and `hint`; None if
