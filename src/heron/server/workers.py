@@ -37,7 +37,10 @@ from heron.session import SessionConfig, solve_for
 T = TypeVar("T")
 log = logging.getLogger(__name__)
 #: How much lower the solver workers' CPU priority is than the server's (reads first).
-WORKER_NICENESS = 5
+#: +15, not +5: two busy solvers (two CP-SAT threads each) at +5 took enough of two shared
+#: cores to double the answers' and reads' p99 (bench_console, back to back at load 4-5),
+#: and the solved re-plans came no later at +15.
+WORKER_NICENESS = 15
 #: Kitchens kept per process, by digest (and their bytes, by object).
 SHARED_SCENES = 64
 
@@ -95,15 +98,26 @@ def _worker_init(parent: int, niceness: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+#: The warm-up: the console's default kitchen and goal, and a goal change in it.
+WARM_UP = {"scene": "FloorPlan1", "goal": "make a salad", "change": "make a salad without lettuce"}
+
+
 def warm_up_planning() -> None:
-    """Import and run the task planner once, then forget what it planned: worker processes
-    forked after this inherit it, instead of paying about a second (several on a busy
-    machine) on their first new session or goal change while requests wait for it."""
-    from heron.api import decompose, resolve_scene
+    """Make a session of the default kitchen and goal and work out a goal change in it,
+    once, then forget what was planned: worker processes forked after this inherit the
+    code it ran (imports, first-use tables: about a second, several on a busy machine, on
+    a worker's first new session or goal change while requests wait for it) and the
+    kitchen, kept by digest (`_reduce_scene`), so their first session of it unpickles
+    none (the first goal change in each planner worker took 90 ms of CPU, 210-260 ms at
+    load 3, against 4-30 ms for the later ones)."""
     from heron.decompose.planner import clear_caches
+    from heron.events import Utterance
+    from heron.server.live import new_session
 
     try:
-        decompose("make a salad", resolve_scene("FloorPlan1", paths=False))
+        session = new_session({"scene": WARM_UP["scene"], "goal": WARM_UP["goal"]})
+        _reduce_scene(session.scene)
+        session.work_out(Utterance(t=0.0, text=WARM_UP["change"]))
     except Exception as exc:  # a warm-up must never keep the server from starting
         log.warning("the task planner could not be warmed up (%s: %s)", type(exc).__name__, exc)
     clear_caches()
