@@ -95,6 +95,18 @@ class Latencies:
     by_type: dict[str, list[float]] = field(default_factory=dict)  # answers, by event type
     unsolved: int = 0  # re-plans still not installed after SOLVE_WAIT
     triggers: Counter = field(default_factory=Counter)
+    #: How late the client's own event loop woke a 5 ms sleep, each time: what a response
+    #: waits in the client (all 50 people in one process, on the server's cores) before
+    #: its latency is taken; part of every latency above, not subtracted.
+    client_lag: list[float] = field(default_factory=list)
+
+
+async def watch_lag(lat: Latencies) -> None:
+    """Sample the client loop's lateness until cancelled."""
+    while True:
+        t0 = time.perf_counter()
+        await asyncio.sleep(0.005)
+        lat.client_lag.append(max(0.0, time.perf_counter() - t0 - 0.005))
 
 
 #: Longest wait for a re-plan to be installed before it is counted as unsolved.
@@ -161,9 +173,11 @@ async def run(port: int, sessions: int, timeout: float) -> tuple[int, Latencies]
     lat = Latencies()
     clients = [Http("127.0.0.1", port) for _ in range(sessions)]
     deadline = time.time() + timeout
+    watcher = asyncio.get_running_loop().create_task(watch_lag(lat))
     try:
         ok = await asyncio.gather(*(person(c, "make a salad", lat, deadline) for c in clients))
     finally:
+        watcher.cancel()
         for c in clients:
             await c.close()
     return sum(ok), lat
@@ -269,7 +283,9 @@ def main() -> None:
         )
         notes.append(
             f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
-            f"server CPU (with its workers) {server:.1f} s, client CPU {client:.1f} s in {wall:.0f} s; "
+            f"server CPU (with its workers) {server:.1f} s, client CPU {client:.1f} s in {wall:.0f} s, "
+            f"client loop lag p99/max {1000 * pct(lat.client_lag, 99):.1f}/"
+            f"{1000 * max(lat.client_lag, default=0):.0f} ms; "
             f"re-plans by trigger {dict(lat.triggers.most_common())}; "
             f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; answer p50/max ms by event: "
             + ", ".join(
