@@ -56,12 +56,12 @@ MEDIUM_SEARCH_SHARE = 0.1
 #: 2.5 ms each on an idle core, 2026).
 RANDOM_SHARE = 0.5
 CLIMB_TASKS_PER_AGENT = 8
-#: Medium models with many tasks per agent (`CpSatScheduler._lns_mode`): the share of the
+#: Medium models with many tasks per agent (`CpSatScheduler._lns_mode`): the shares of the
 #: time left for randomized list schedules, then for HERON's large-neighbourhood search
-#: (heron.schedule.lns), and of CP-SAT's last solve for the secondary terms. 100 x 10 at
-#: 2 s: 237.3 -> 221.7-226.2, 100 x 5 369.7 -> 366.9, 50 x 5 182.9 -> 177.5-179.7
-#: (2 cores, load 3.7-5.1, 2026).
-LNS_RANDOM_SHARE, LNS_OWN_SHARE, LNS_SECONDARY_SHARE = 0.25, 0.6, 0.15
+#: (heron.schedule.lns); CP-SAT's last solve only refines the secondary terms. 100 x 10 at
+#: 2 s: 237.3 -> 219.5-219.7, 100 x 5 369.7 -> 358.7, 50 x 5 182.9 -> 175.7 (2 cores,
+#: load 2.8-3.6, 2026; with 0.25 and 0.6: 222.4-226.6, 358.5, 177.6).
+LNS_RANDOM_SHARE, LNS_OWN_SHARE = 0.1, 0.85
 GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
@@ -197,11 +197,11 @@ class CpSatScheduler:
             model = model.uncapped(hint_entries)
         elif clock.left() >= reserve + floor:
             model = _Model.build(problem, hint_entries, lb, clock, reserve)
-            if model is not None and self._lns_mode(problem):
-                model.add_hints(hint_entries, complete=True)  # CP-SAT's LNS starts from it
         if model is None or clock.left() < reserve + floor:
             why = "too little time left to build and load the CP-SAT model"
             return self._fallback(problem, best, lb, clock, why)
+        if self._lns_mode(problem):
+            return self._refine_lns(problem, model, best, lb, clock, reserve)
         return self._solve_model(problem, model, time_limit, clock, reserve, best, lb)
 
     def _tight_first(
@@ -313,7 +313,8 @@ class CpSatScheduler:
         refinement with the makespan fixed, on large ones)."""
         small = len(model.task_ids) <= SMALL_TASKS
         secondary = self.balance_weight > 0 or self.switch_weight > 0
-        light, workers, lns = self._search_mode(problem, len(model.task_ids))
+        light = len(model.task_ids) <= MEDIUM_TASKS
+        workers = 1 if light else self.workers
         det = self.deterministic
         budget = time_limit if self.deterministic else clock.left() - reserve
         if small or not secondary:
@@ -322,8 +323,9 @@ class CpSatScheduler:
             status, solver = model.run(budget, workers, self.seed, clock, light=light, deterministic=det)
         else:
             model.minimise_makespan()
-            scale, first = 1, budget * (1.0 - (LNS_SECONDARY_SHARE if lns else self.secondary_share))
-            status, solver = model.run(first, workers, self.seed, clock, True, light, det, lns=lns)
+            scale = 1
+            first = budget * (1.0 - self.secondary_share)
+            status, solver = model.run(first, workers, self.seed, clock, light=light, deterministic=det)
         if status == cp_model.INFEASIBLE:
             return infeasible(
                 problem,
@@ -358,21 +360,28 @@ class CpSatScheduler:
             bound = max(bound, lower_bound(problem, lp_seconds=None if det else 0.2 * clock.left()))
         return self._result(problem, entries, proven, bound, clock, GUARD_REASON if model.guard_hit else None)
 
-    def _search_mode(self, problem: Problem, tasks: int) -> tuple[bool, int, bool]:
-        """(light, workers, LNS only) of the makespan solve. Medium models: the light search
-        on one worker, which proves 50 x 10 optimal within 1 s; in `_lns_mode` CP-SAT's
-        large-neighbourhood workers alone, on all workers (its light search found nothing
-        better than its hint on 100 x 10 in 0.6 s; its LNS workers 227-228.5 in 1.2 s from
-        the same hint, 2 cores, load 2.2, 2026)."""
-        light = tasks <= MEDIUM_TASKS
-        if self._lns_mode(problem):
-            return False, self.workers, True
-        return light, 1 if light else self.workers, False
+    def _refine_lns(
+        self, problem: Problem, model: _Model, best: list[Entry], lb: float, clock: Clock, reserve: float
+    ) -> Schedule:
+        """`_lns_mode`: the makespan of the search's `best` kept, CP-SAT spends what is left on
+        the secondary terms (a makespan solve of the whole model found nothing better in that
+        time: at 0.15-0.3 s it often ends before its presolve, 2 cores, load 4, 2026)."""
+        entries = best
+        secondary = self.balance_weight > 0 or self.switch_weight > 0
+        if secondary and clock.left() - reserve > 0.05:
+            span_ms = max(ms(e.end) for e in best)
+            model.fix_makespan_and_refine(span_ms, self.balance_weight, self.switch_weight, best)
+            model.add_hints(best, complete=True)
+            status, solver = model.run(clock.left() - reserve, self.workers, self.seed, clock, False)
+            if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+                entries = model.entries(solver)
+        return self._result(problem, sequence_travel(problem, entries), False, lb, clock)
 
     def _lns_mode(self, problem: Problem) -> bool:
         """Medium models with many tasks per agent (those that get randomized list
         schedules), outside deterministic mode and the stability objective: shorter list
-        schedules, then HERON's large-neighbourhood search, then CP-SAT's LNS workers."""
+        schedules, then HERON's large-neighbourhood search (CP-SAT's light search on the
+        whole model found nothing better than its hint on 100 x 10 in 0.6 s)."""
         tasks = len(problem.open_tasks())
         medium = SMALL_TASKS < tasks <= MEDIUM_TASKS
         many = self._random_share(tasks, len(free_from(problem))) > 0
@@ -965,7 +974,6 @@ class _Model:
         light: bool = False,
         deterministic: bool = False,
         inprocessing: bool = True,
-        lns: bool = False,
     ) -> tuple[Any, cp_model.CpSolver]:
         """Solve within `time_limit` and what `clock` leaves; `presolve=False` for the refinement.
 
@@ -987,8 +995,6 @@ class _Model:
             solver.parameters.symmetry_level = 0
         if not inprocessing:
             solver.parameters.use_sat_inprocessing = False
-        if lns:  # large-neighbourhood workers only: no proof, better schedules (`_search_mode`)
-            solver.parameters.use_lns_only = True
         if deterministic:
             solver.parameters.max_deterministic_time = max(0.01, time_limit)
             wall = clock.left()  # the clock only guards against a hang
