@@ -143,3 +143,33 @@ def test_a_late_start_is_planned_from_when_it_began_whether_or_not_the_clock_was
         entry = s.schedule.entry("put_Tomato_in_Bowl")
         assert (entry.start, entry.end) == pytest.approx((12.0, 20.0))
     assert read.schedule.entries == replayed.schedule.entries
+
+
+def test_a_person_finishing_off_plan_replans_and_pulls_the_plan_earlier(fp1):
+    """By hand: the person finishes pickup_Tomato (planned 0-10) at 4, 6 s early (> epsilon,
+    1 s). Re-timing alone never moves a task earlier, so the old plan still has the robot
+    put the tomato in at 10-18. The re-plan at 4 does it as soon as the robot's bowl is
+    picked up: 5-13, makespan 13, and the person's lettuce starts at once (4)."""
+    graph = TaskGraph(tasks=tuple(SubTask.parse(t) for t in DURATIONS), deps=DEPS)
+    s = Session(
+        scene=fp1,
+        team=default_team(),
+        graph=graph,
+        config=SessionConfig(time_limit=5.0),
+        estimator=HandEstimator(),
+    )
+    s.start("pickup_Tomato", "human", 0.0)
+    s.start("pickup_Bowl", "robot", 0.0)
+    s.finish("human", 4.0)
+    assert [r.trigger for r in s.replans] == ["initial", "performance"]
+    assert starts(s)["pickup_Lettuce"] == pytest.approx(4.0)
+    assert starts(s)["put_Tomato_in_Bowl"] == pytest.approx(5.0)
+    assert s.schedule.makespan == pytest.approx(13.0)
+
+
+def test_a_person_finishing_on_plan_does_not_replan(fp1):
+    """Within epsilon of the plan (10.5 for 10): nothing to re-plan, only re-timed."""
+    s = session(fp1)
+    s.finish("human", 10.5)
+    assert [r.trigger for r in s.replans] == ["initial"]
+    assert starts(s)["put_Tomato_in_Bowl"] == pytest.approx(10.5)

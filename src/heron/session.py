@@ -6,8 +6,9 @@ the current schedule; it re-plans on the verifier's triggers:
 
 - xi1 (performance): when a robot finishes a task, the human reports progress on the
   parallel task; if the implied duration differs from the plan by more than epsilon,
-  the schedule is re-solved with the learned durations (a robot finishing off its plan
-  by more than epsilon re-plans too). Every observed duration, of any agent, updates the
+  the schedule is re-solved with the learned durations (any agent, person or robot,
+  finishing off its plan by more than epsilon re-plans too: what the new durations say
+  may hand the next task to someone else). Every observed duration, of any agent, updates the
   `DurationLearner` (heron.learning: physics x verb factor x agent factor);
 - xi2 (pause): the human is unavailable until resume; re-solve;
 - xi3 (goal change): the new utterance is decomposed against the current state; what
@@ -577,8 +578,7 @@ class Session:
         self._log(Done(agent=agent, task=ex.task, paused=ev.paused))
         self.observe(ex.task, agent, ex.actual)
         late = abs(ex.actual - (ex.planned - ex.paused)) > self.config.epsilon
-        robot = self.kind(agent) == "robot"  # a person's deviation comes as a xi1 report
-        if robot and late and "performance" in self.config.replan_on and not self.finished():
+        if late and "performance" in self.config.replan_on and not self.finished():
             self._replan("performance")
         return ex
 

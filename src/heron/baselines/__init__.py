@@ -42,7 +42,7 @@ METHODS: dict[str, Method] = {
         "heron",
         SessionConfig(),
         knows="physics estimates, learned durations (online and stored)",
-        replans="xi1 deviation > epsilon (a person's report, a robot's completion), pause, goal change",
+        replans="xi1 deviation > epsilon (a person's report, any agent's completion), pause, goal change",
         description="CP-SAT on physics x learned durations, verifier and re-planning",
     ),
     "heron-stable": Method(
