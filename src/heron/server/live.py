@@ -349,8 +349,8 @@ class LiveSession:
 
     def _moved(self, before: tuple[Schedule, int], solve: bool = True) -> None:
         """After time passed (the plan and event count were `before`): a new version if events
-        were applied, else a re-timing if the plan moved (the stream sends it; long polls and
-        the robot wait for versions: re-timing to the clock is not news to them)."""
+        were applied, else a re-timing if the plan moved (the stream and the robot loop wake
+        for it; long polls wait for versions: re-timing to the clock is not news to them)."""
         s = self.session
         if len(s.events) != before[1]:
             self._changed(solve)
@@ -627,7 +627,7 @@ class LiveSession:
                 queue = s.remaining_for(robot)
                 if queue and s.why_not_ready(queue[0]) is None:
                     self._spawn(self._run_robot_task(robot, queue[0]))
-            await self.changed(self.version, timeout=1.0)
+            await self.moved(self.stamp, timeout=1.0)  # a re-timing may reorder its queue
 
     async def _run_robot_task(self, robot: str, task: str) -> None:
         s = self.session
