@@ -7,7 +7,8 @@ p99, max) of, for each event that asks for a re-plan: posting it to the answer, 
 schedule is the plan re-timed to the event ("event -> answer"), and posting it to the
 first state whose re-plan covers it, the solver's schedule, read by long polling
 GET /api/sessions/{id}?newer_than=VERSION until nothing is left to solve ("event ->
-solved re-plan"); and of plain state reads GET /api/sessions/{id}; with how many sessions
+solved re-plan") (`asked_replan` says which events ask); of the answer to every accepted
+event; and of plain state reads GET /api/sessions/{id}; with how many sessions
 finished and the re-plans of all sessions by trigger. Targets (issue 13): event -> new
 schedule p99 <= 100 ms at speed 10, read p99 <= 20 ms at both speeds. Requests are
 bounded in number and time; it stops by itself.
@@ -90,6 +91,7 @@ class Latencies:
     """Seconds, per kind of request, over all sessions of one run."""
 
     answer: list[float] = field(default_factory=list)
+    every: list[float] = field(default_factory=list)  # answers to every event, re-plan or not
     solved: list[float] = field(default_factory=list)
     read: list[float] = field(default_factory=list)
     by_type: dict[str, list[float]] = field(default_factory=dict)  # answers, by event type
@@ -120,6 +122,20 @@ async def solved_after(client: Http, sid: str, st: dict, before: int, t0: float)
             return None
         _, st = await client.request("GET", f"/api/sessions/{sid}?newer_than={st['version']}")
     return time.perf_counter() - t0
+
+
+#: Events the console always re-plans on (its `replan_on`: pause, resume, goal change).
+ALWAYS_REPLAN = ("pause", "resume", "utterance")
+
+
+def asked_replan(kind: str, st: dict, answer: dict, before: int) -> bool:
+    """Whether this event asked for a re-plan: one was installed by its answer, or one is
+    pending and either the event always asks for one or none was pending just before it.
+    (Not "any re-plan pending": how long an earlier one stays pending would then decide
+    which 'done' and 'started' answers are counted.)"""
+    if len(answer["replans"]) > before:
+        return True
+    return bool(answer["replanning"]) and (kind in ALWAYS_REPLAN or not st["replanning"])
 
 
 async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bool:
@@ -158,7 +174,8 @@ async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bo
         if status != 200:
             await asyncio.sleep(0.1)
             continue
-        if answer["replanning"] or len(answer["replans"]) > before:  # the event asked for a re-plan
+        lat.every.append(elapsed)
+        if asked_replan(event["type"], st, answer, before):
             lat.answer.append(elapsed)
             lat.by_type.setdefault(event["type"], []).append(elapsed)
             solved = await solved_after(client, sid, answer, before, t0)
@@ -278,6 +295,7 @@ def main() -> None:
         new = "<= 100 ms" if speed <= 10 else "-"
         rows = (
             ("event -> answer (re-timed plan)", lat.answer, new),
+            ("every event -> answer", lat.every, "-"),
             ("event -> solved re-plan", lat.solved, new),
             ("read state", lat.read, "<= 20 ms"),
         )
