@@ -11,6 +11,7 @@ from heron.problem import Problem, load_problem
 from heron.schedule import solve, solver_names
 from heron.schedule.common import lower_bound
 from heron.schedule.cpsat import MAX_CIRCUIT_TASKS
+from tests.exact_reference import exact_makespan
 from tests.scenarios import HR
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -42,6 +43,66 @@ def test_false_optimum_on_light_settings_with_a_hint():
     assert s.status == "OPTIMAL"
     assert s.makespan == pytest.approx(87.88, abs=1e-3)
     assert s.lower_bound <= 87.88 + 1e-3
+
+
+ZERO_TRAVEL_STOVE = Problem.model_validate(
+    {
+        "agents": [{"id": "h0", "kind": "human"}, {"id": "r0", "kind": "robot"}],
+        "tasks": [
+            {"id": "t0", "duration": {"h0": 0.5}},
+            {"id": "t1", "duration": {"h0": 0.5, "r0": 1.3}, "resources": ["Stove"]},
+            {"id": "t2", "duration": {"h0": 0.5}, "resources": ["Stove"]},
+            {"id": "t3", "duration": {"h0": 0.5}, "resources": ["Stove"]},
+            {"id": "t4", "duration": {"h0": 0.5, "r0": 0.5}, "resources": ["Stove"]},
+        ],
+        "deps": [["t0", "t2"], ["t1", "t2"], ["t0", "t3"], ["t1", "t3"]],
+        "travel": {"r0": {"between": [["P0", "P1", 0.0]]}},  # a circuit for r0, no time
+        "running": [{"task": "t0", "agent": "h0", "remaining": 0.25}],
+    }
+)
+
+
+def test_no_false_optimum_with_a_circuit_and_no_linearization():
+    # Found by the property test: CP-SAT (OR-Tools 9.15) without its linearization proved
+    # 2.25 optimal for this model, in which it finds 2.0 once the assignment is fixed. By
+    # hand: the stove holds t1-t4 one at a time, at least 4 x 0.5 = 2.0 s (2.8 s with t1 on
+    # the robot), so 2.0 is a bound; the robot does t4 at 0-0.5, the human (busy with t0
+    # until 0.25) t1 at 0.5-1.0, then t2 and t3: 2.0.
+    s = solve(ZERO_TRAVEL_STOVE, "cpsat", time_limit=10)
+    assert s.status == "OPTIMAL"
+    assert s.makespan == pytest.approx(2.0, abs=1e-3)
+
+
+def test_no_false_optimum_with_a_circuit_and_the_load_cuts():
+    # Found by the property test: with the redundant load cuts in the model (and a circuit
+    # for r1), OR-Tools 9.15 proved 2.40 optimal, with and without a hint, where 2.35 is
+    # feasible in that model. By hand: h0 finishes t0 at 0.25 and t1..t3 wait for it; r1
+    # does t1 at P0 (0.3 s away) at 0.75-1.25 after h0's t4 on the stove at 0.25-0.75, r0
+    # does t2 at 1.25-1.75, h0 t3 at 1.75-2.35; the exhaustive search of
+    # tests/exact_reference.py gives 2.35 too.
+    p = Problem.model_validate(
+        {
+            "agents": [
+                {"id": "h0", "kind": "human"},
+                {"id": "r0", "kind": "robot"},
+                {"id": "r1", "kind": "robot"},
+            ],
+            "tasks": [
+                {"id": "t0", "duration": {"h0": 0.5}},
+                {"id": "t1", "duration": {"r1": 0.5, "h0": 1.1}, "location": "P0", "resources": ["Stove"]},
+                {"id": "t2", "duration": {"h0": 0.6, "r0": 0.5}, "resources": ["Stove"]},
+                {"id": "t3", "duration": {"h0": 0.6}, "resources": ["Stove"]},
+                {"id": "t4", "duration": {"h0": 0.5, "r0": 0.5, "r1": 0.5}, "resources": ["Stove"]},
+            ],
+            "deps": [["t0", "t1"], ["t0", "t2"], ["t1", "t2"], ["t0", "t3"], ["t1", "t3"], ["t0", "t4"]],
+            "travel": {"r1": {"from_start": {"P0": 0.3}, "between": [["P0", "P1", 0.0]]}},
+            "running": [{"task": "t0", "agent": "h0", "remaining": 0.25}],
+        }
+    )
+    assert exact_makespan(p) == pytest.approx(2.35, abs=1e-6)
+    s = solve(p, "cpsat", time_limit=10)
+    assert s.status == "OPTIMAL"
+    assert s.makespan == pytest.approx(2.35, abs=1e-3)
 
 
 LATE_HUMAN = Problem.model_validate(
