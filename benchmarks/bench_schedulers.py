@@ -143,7 +143,7 @@ def random_table(console: Console, quick: bool, best_known: dict[str, float]) ->
         best = best_known.get(label)
         for solver, wall, span, bound, status in rows:
             gap = f"{100 * (span - bound) / span:.1f}" if span else "-"
-            versus = f"+{100 * (span / best - 1):.1f} %" if span and best else ""
+            versus = f"{100 * (span / best - 1):+.1f} %" if span and best else ""
             table.add_row(
                 label, solver, f"{limit:g}", f"{wall:.2f}", f"{span:.2f}" if span else "-",
                 f"{bound:.2f}", gap, status, versus,
