@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from heron.api import estimate, load_graph
-from heron.problem import AgentTravel, Entry, Problem, RunningTask, Schedule, schedule_violations
+from heron.problem import AgentTravel, Problem, RunningTask, schedule_violations
 from heron.schedule import get_scheduler, solve
 from heron.schedule.common import retime
 from tests.conftest import EXAMPLES
@@ -78,35 +78,6 @@ def test_secondary_objectives_keep_the_optimal_makespan():
     assert s.makespan == pytest.approx(10.0)
     # Any split reaches 10 s; balance prefers giving both a and b to the robot (8 vs 10).
     assert {e.task for e in s.entries if e.agent == "robot"} == {"a", "b"}
-
-
-def test_balance_spreads_one_knife_between_two_people():
-    """By hand: two slices share one knife (a resource), so they run one after the other
-    and the makespan is 20 s whoever cuts. Among those plans balance prefers one slice per
-    person (busiest 10 s, least busy 10 s) to both on one person (20 vs 0), even when the
-    hint has both on human1: the second person's speed then shows before all the cutting
-    is theirs."""
-    p = Problem.model_validate(
-        {
-            "agents": [{"id": "human1", "kind": "human"}, {"id": "human2", "kind": "human"}],
-            "tasks": [
-                {"id": "slice_A", "duration": {"human1": 10, "human2": 10}, "resources": ["Knife"]},
-                {"id": "slice_B", "duration": {"human1": 10, "human2": 10}, "resources": ["Knife"]},
-            ],
-        }
-    )
-    both_on_one = Schedule(
-        status="FEASIBLE",
-        makespan=20.0,
-        solver="hand",
-        entries=(
-            Entry(task="slice_A", agent="human1", start=0.0, end=10.0),
-            Entry(task="slice_B", agent="human1", start=10.0, end=20.0),
-        ),
-    )
-    s = solve(p, "cpsat", hint=both_on_one)
-    assert s.makespan == pytest.approx(20.0)
-    assert sorted(e.agent for e in s.entries) == ["human1", "human2"]
 
 
 def _brute_force(problem: Problem) -> float:

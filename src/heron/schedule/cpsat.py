@@ -8,8 +8,8 @@ forces `start_j >= end_i + travel(end_loc_i, start_loc_j)`, so the optimiser pic
 the visiting order (the agent may drive ahead while it waits for a predecessor).
 
 Objective: minimise the makespan; then, with the makespan fixed at its optimum,
-improve balance (between humans and robots, and among the agents of one kind) and
-reduce agent switches along dependencies (weights `balance_weight`, `switch_weight`). A greedy schedule is the
+improve balance between humans and robots and reduce agent switches along
+dependencies (weights `balance_weight`, `switch_weight`). A greedy schedule is the
 hint, and the answer if CP-SAT finds nothing in time; above SMALL_TASKS tasks the
 assignment search (`heron.schedule.search`) improves that hint first.
 """
@@ -924,10 +924,7 @@ class _Model:
         self.model.minimize(sum(terms) if terms else 0)
 
     def _secondary(self, balance_weight: int, switch_weight: int) -> tuple[list[Any], int]:
-        """Imbalance of busy time (human against robot, and within each kind of two or more
-        agents its busiest against its least busy) and switches along dependencies. The
-        spread within a kind hands sequential work (slices sharing one knife) to more than
-        one person when the makespan allows, so a slow person's speed shows early.
+        """Imbalance between human and robot busy time and switches along dependencies.
 
         Both count in whole seconds (a switch weighs as one second of imbalance): proving
         the optimum of a millisecond imbalance took CP-SAT ~25x longer on 5-agent models
@@ -952,10 +949,6 @@ class _Model:
             m.add_abs_equality(imbalance, busy["human"] - busy["robot"])
             terms.append(balance_weight * imbalance)
             worst += balance_weight * total
-        if balance_weight:
-            spreads = self._spreads(seconds, total)
-            terms += [balance_weight * spread for spread in spreads]
-            worst += balance_weight * total * len(spreads)
         if switch_weight:
             for a, b in p.open_deps():
                 sw = m.new_bool_var(f"switch[{a},{b}]")
@@ -966,25 +959,6 @@ class _Model:
                 terms.append(switch_weight * sw)
                 worst += switch_weight
         return terms, worst
-
-    def _spreads(self, seconds: dict[tuple[str, str], int], total: int) -> list[Any]:
-        """Per kind of two or more agents: its busiest agent's busy seconds less its least busy's."""
-        out = []
-        for kind in ("human", "robot"):
-            same = [a.id for a in self.problem.agents if a.kind == kind]
-            if len(same) < 2:
-                continue
-            loads = []
-            for agent in same:
-                mine = [k for k in self.x if k[1] == agent]
-                lits, weights = [self.x[k] for k in mine], [seconds[k] for k in mine]
-                loads.append(cp_model.LinearExpr.weighted_sum(lits, weights))
-            busiest = self.model.new_int_var(0, total, f"busiest[{kind}]")
-            idlest = self.model.new_int_var(0, total, f"idlest[{kind}]")
-            self.model.add_max_equality(busiest, loads)
-            self.model.add_min_equality(idlest, loads)
-            out.append(busiest - idlest)
-        return out
 
     def run(
         self,
