@@ -175,3 +175,50 @@ def test_a_goal_change_while_the_pot_heats_on_its_own_keeps_the_heat():
     assert s.failures == [] and s.schedule.has_solution
     s.finish_process(heat, 1000.0)
     assert heat in s.done
+
+
+def _pasta_up_to_the_boil(learner=None):
+    """A pasta session run on plan up to the pot boiling on its own; (session, time)."""
+    from heron.agents import Team, default_human, default_robot
+    from heron.decompose.recipes import RecipeDecomposer
+    from heron.session import Session, SessionConfig
+
+    scene = api.benchmark_scene("pasta")
+    graph = RecipeDecomposer().decompose(api.benchmark_task("pasta")["goal"], scene)
+    team = Team(agents=(default_human("human"), default_robot("robot")))
+    config = SessionConfig(time_limit=1.0)
+    s = Session(scene=scene, team=team, graph=graph, config=config, learner=learner)
+    heat, t = "Heat_Pot_by_StoveBurner", 0.0
+    for e in sorted(s.schedule.entries, key=lambda e: e.start):  # on plan, one step at a time
+        s.start(e.task, e.agent, t)
+        if e.task == heat:
+            s.release(e.agent, t + 1.0)
+            break
+        t += s.planned_duration(e.task, e.agent)
+        s.finish(e.agent, t)
+    assert list(s.processes) == [heat]
+    return s, t
+
+
+def test_a_process_ending_on_its_own_replans_what_waits_on_it():
+    """When the pot has boiled, what is left is planned again if what was learned while it
+    boiled moved a task still to start by more than epsilon (1 s): here the person's pickups
+    taught the learner their speed, and their slice is now planned at 22.35 s, not 25."""
+    s, t = _pasta_up_to_the_boil()
+    entry = s.schedule.entry("slice_Tomato")
+    assert abs(s.planned_duration("slice_Tomato", entry.agent) - (entry.end - entry.start)) > 1.0
+    before = len(s.replans)
+    s.finish_process("Heat_Pot_by_StoveBurner", t + 200.0)
+    assert len(s.replans) == before + 1
+    assert (s.replans[-1].trigger, s.replans[-1].time) == ("performance", pytest.approx(t + 200.0))
+    assert all(e.start >= t + 200.0 - 1e-6 for e in s.schedule.entries if e.task not in s.done)
+
+
+def test_a_process_ending_without_anything_learned_keeps_the_plan():
+    """Nothing learned (the oracle's learner: every factor 1): the plan still holds, no re-plan."""
+    from heron.learning import NullLearner
+
+    s, t = _pasta_up_to_the_boil(NullLearner())
+    before = len(s.replans)
+    s.finish_process("Heat_Pot_by_StoveBurner", t + 200.0)
+    assert len(s.replans) == before

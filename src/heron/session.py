@@ -8,7 +8,10 @@ the current schedule; it re-plans on the verifier's triggers:
   parallel task; if the implied duration differs from the plan by more than epsilon,
   the schedule is re-solved with the learned durations (any agent, person or robot,
   finishing off its plan by more than epsilon re-plans too: what the new durations say
-  may hand the next task to someone else). Every observed duration, of any agent, updates the
+  may hand the next task to someone else), and so does a process ending on its own (a pot
+  boiled) when what was learned meanwhile moves a task still to start by more than
+  epsilon. Every observed
+  duration, of any agent, updates the
   `DurationLearner` (heron.learning: physics x verb factor x agent factor);
 - xi2 (pause): the human is unavailable until resume; re-solve;
 - xi3 (goal change): the new utterance is decomposed against the current state; what
@@ -565,6 +568,8 @@ class Session:
             )
             self.done[ex.task] = ex
             self._log(Done(agent=ex.agent, task=ex.task, paused=ev.paused))
+            if "performance" in self.config.replan_on and not self.finished() and self._plan_stale():
+                self._replan("performance")
             return ex
         if agent not in self.running:
             raise EventError(f"'task_done' for {agent!r} at {t:.2f}s, but {agent!r} is running no task")
@@ -581,6 +586,16 @@ class Session:
         if late and "performance" in self.config.replan_on and not self.finished():
             self._replan("performance")
         return ex
+
+    def _plan_stale(self) -> bool:
+        """Whether what was learned since the plan moves a task still to start by more than
+        epsilon (its planned duration now against the plan's)."""
+        started = set(self.done) | {e.task for e in self.running.values()} | set(self.processes)
+        return any(
+            abs(self.planned_duration(e.task, e.agent) - (e.end - e.start)) > self.config.epsilon
+            for e in self.schedule.entries
+            if e.task not in started and self.problem.find_task(e.task) is not None
+        )
 
     def _on_progress(self, ev: Progress) -> bool:
         human, implied_total = ev.agent, ev.implied_total
