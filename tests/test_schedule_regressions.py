@@ -105,6 +105,32 @@ def test_no_false_optimum_with_a_circuit_and_the_load_cuts():
     assert s.makespan == pytest.approx(2.35, abs=1e-3)
 
 
+def test_no_false_optimum_from_presolve_with_a_running_task():
+    # Found by the property test: OR-Tools 9.15's presolve (default settings, no travel)
+    # proved a makespan of 2.85 optimal for this model, in which 2.25 is feasible. By hand:
+    # the human ends t0 at 0.25, the robot does t1 at 0.25-0.75, the human t3 at 0.75-1.25
+    # and t2 at 1.25-2.25, the robot t4 at 1.25-1.75: 2.25; the exhaustive search agrees.
+    p = Problem.model_validate(
+        {
+            "agents": [{"id": "h0", "kind": "human"}, {"id": "r0", "kind": "robot"}],
+            "tasks": [
+                {"id": "t0", "duration": {"h0": 0.5}},
+                {"id": "t1", "duration": {"r0": 0.5, "h0": 1.1}},
+                {"id": "t2", "duration": {"h0": 1.0, "r0": 2.1}},
+                {"id": "t3", "duration": {"h0": 0.5}},
+                {"id": "t4", "duration": {"h0": 0.5, "r0": 0.5}},
+            ],
+            "deps": [["t0", "t1"], ["t0", "t2"], ["t1", "t2"], ["t0", "t3"], ["t1", "t3"], ["t0", "t4"],
+                     ["t1", "t4"], ["t3", "t4"]],
+            "running": [{"task": "t0", "agent": "h0", "remaining": 0.25}],
+        }
+    )  # fmt: skip
+    assert exact_makespan(p) == pytest.approx(2.25, abs=1e-6)
+    s = solve(p, "cpsat", time_limit=10)
+    assert s.makespan == pytest.approx(2.25, abs=1e-3)
+    assert s.status == "OPTIMAL"
+
+
 LATE_HUMAN = Problem.model_validate(
     {
         "agents": HR,

@@ -649,7 +649,11 @@ class _Model:
 
     def _add_tasks(self) -> None:
         """One optional interval per (task, capable agent), exactly one chosen; no overlap
-        per agent and per resource; ready times; running tasks fixed at now."""
+        per agent and per resource; ready times; running tasks fixed at now. Each option's
+        interval has its own end (start + its duration), tied to the task's end only when
+        chosen: with one end variable shared by options of different sizes OR-Tools 9.15
+        proved 2.75 and 2.85 optimal on a 5-task model where 2.25 is feasible, under most
+        settings (tests/test_schedule_regressions.py)."""
         m, running, ready = self.model, self.running, self.ready
         now = ms(self.problem.now)
         per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in ready}
@@ -665,9 +669,13 @@ class _Model:
                 d = ms(running[tid].remaining) if tid in running else ms(seconds)
                 lit = m.new_bool_var(f"x[{tid},{agent}]")
                 extra = self._extra(tid, agent)
-                iv = m.new_optional_interval_var(
-                    self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
-                )
+                if isinstance(extra, int):  # its own end: see `_add_tasks`
+                    iv = m.new_optional_fixed_size_interval_var(self.start[tid], d, lit, f"i[{tid},{agent}]")
+                    m.add(self.end[tid] == self.start[tid] + d).only_enforce_if(lit)
+                else:
+                    iv = m.new_optional_interval_var(
+                        self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
+                    )
                 self.x[tid, agent], self.dur[tid, agent], lits[agent] = lit, d, lit
                 if tid in running:
                     held = ms(self.problem.released_at(tid, agent, self.problem.now)) - now
