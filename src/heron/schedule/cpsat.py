@@ -193,13 +193,10 @@ class CpSatScheduler:
             lb, best = self._improve_large(problem, time_limit, clock, lb, (best, one))
         hint_entries = list(hint.entries) if hint is not None and hint.has_solution else found or best
         floor = 0.0 if small or self.deterministic else CPSAT_FLOOR_PER_TASK * len(open_tasks)
-        if model is not None:  # the capped model, uncapped, with the hint
+        if model is not None:  # the capped model, uncapped, with the load cuts and the hint
             model = model.uncapped(hint_entries)
         elif clock.left() >= reserve + floor:
-            # No load cuts on small models: with them OR-Tools 9.15 proved 2.40 optimal where
-            # 2.35 is feasible in the same model (with and without a hint, default settings;
-            # tests/test_schedule_regressions.py), and they only help large ones.
-            model = _Model.build(problem, hint_entries, lb, clock, reserve, cuts=not small)
+            model = _Model.build(problem, hint_entries, lb, clock, reserve)
         if model is None or clock.left() < reserve + floor:
             why = "too little time left to build and load the CP-SAT model"
             return self._fallback(problem, best, lb, clock, why)
@@ -218,7 +215,7 @@ class CpSatScheduler:
         the bound holds for the model too, so no schedule ends before the cap: the makespan
         is fixed at it and only the secondary terms are left (salad and pasta 25-35 %
         faster than with the makespan free below the cap); the load cuts, which the tight
-        windows make redundant, are left out (5-10 % faster; small models go without them).
+        windows make redundant, are left out (5-10 % faster) and added when uncapping.
         FEASIBLE is a schedule at the optimal makespan, the next solve's hint. INFEASIBLE
         leaves the model as it was: one grid step more on the makespan's lower bound (10 ms)
         proves nothing useful and sent CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
@@ -540,7 +537,7 @@ class _Model:
     ) -> _Model | None:
         """The model, or None if `clock` (less `reserve`) runs out first: building a model of
         thousands of tasks takes seconds in Python, more than a short limit allows.
-        `cuts=False` leaves out the load cuts."""
+        `cuts=False` leaves out the load cuts (`uncapped` adds them)."""
         try:
             return cls(problem, hint, lb, clock, reserve, pauses, cuts)
         except _OutOfTime:
@@ -557,6 +554,7 @@ class _Model:
         cuts: bool = True,
     ) -> None:
         self.problem, self.clock, self.reserve = problem, clock, reserve
+        self.cuts = cuts
         #: True when some agent's travel is left out of the model (too many tasks for a circuit).
         self.travel_relaxed = False
         #: True when a deterministic solve was stopped by the wall clock before its budget.
@@ -890,9 +888,15 @@ class _Model:
             proto.vars.extend(index)
             proto.values.extend(values)
 
-    def uncapped(self, hint: list[Entry]) -> _Model:
-        """This model with its own makespan range again and `hint` (still without the load
-        cuts: small models go without them, see `CpSatScheduler.solve`)."""
+    def uncapped(self, hint: list[Entry]) -> _Model | None:
+        """This model with its own makespan range again, the load cuts and `hint`; None if
+        the clock runs out while adding the cuts."""
+        try:
+            if not self.cuts:
+                self._add_load_cuts(self.running)
+                self.cuts = True
+        except _OutOfTime:
+            return None
         self.set_makespan_domain(self.makespan_low, self.horizon)
         self.add_hints(hint)
         return self
@@ -981,10 +985,7 @@ class _Model:
     ) -> tuple[Any, cp_model.CpSolver]:
         """Solve within `time_limit` and what `clock` leaves; `presolve=False` for the refinement.
 
-        `light` (small models): no LP relaxation (but with a travel circuit: without it
-        OR-Tools 9.15 proved 2.25 optimal where 2.0 is feasible in the same model,
-        tests/test_schedule_regressions.py; the travel-aware salad 0.06 -> 0.24 s), probing
-        or symmetry detection. On the
+        `light` (small models): no LP relaxation, probing or symmetry detection. On the
         paper's graphs and on random DAGs of up to 40 tasks this proves optimality 1.5-20x
         sooner (the travel-aware salad: 2.7 s -> 0.2 s). Not `max_presolve_iterations=1`:
         with these and a solution hint, OR-Tools 9.15 claims a false optimum
@@ -996,9 +997,8 @@ class _Model:
         """
         solver = cp_model.CpSolver()
         solver.parameters.cp_model_presolve = presolve
-        if light and not self.chains:  # with a circuit, see below
-            solver.parameters.linearization_level = 0
         if light:
+            solver.parameters.linearization_level = 0
             solver.parameters.cp_model_probing_level = 0
             solver.parameters.symmetry_level = 0
         if not inprocessing:
