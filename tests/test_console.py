@@ -86,6 +86,18 @@ def server(tmp_path):
     s.stop()
 
 
+def wait_for_replan(client: httpx.Client, sid: str, trigger: str, seconds: float = 60.0) -> None:
+    """Re-plans are solved in worker processes: a person acting at once (this driver) can
+    finish the session before one is installed, so wait as a person would."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        st = client.get(f"/api/sessions/{sid}").json()
+        if st["finished"] or any(trigger in r["trigger"].split("+") for r in st["replans"]):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"no {trigger!r} re-plan installed within {seconds:.0f} s")
+
+
 def drive(
     client: httpx.Client,
     sid: str,
@@ -110,6 +122,7 @@ def drive(
                     == 200
                 )
                 assert client.post(f"/api/sessions/{sid}/events", json={"type": "resume"}).status_code == 200
+                wait_for_replan(client, sid, "pause")
                 paused = True
             r = client.post(f"/api/sessions/{sid}/events", json={"type": "done"})
             assert r.status_code == 200, r.text
@@ -121,6 +134,7 @@ def drive(
                     ).status_code
                     == 200
                 )
+                wait_for_replan(client, sid, "goal_change")
                 said = True
         elif (
             h["next"]
