@@ -10,9 +10,8 @@ the current schedule; it re-plans on the verifier's triggers:
   finishing off its plan by more than epsilon re-plans too: what the new durations say
   may hand the next task to someone else), and so does a process ending on its own (a pot
   boiled) when what was learned meanwhile moves a task still to start by more than
-  epsilon. Every observed
-  duration, of any agent, updates the
-  `DurationLearner` (heron.learning: physics x verb factor x agent factor);
+  epsilon. Every observed duration, of any agent, updates the `DurationLearner`
+  (heron.learning: physics x verb factor x agent factor);
 - xi2 (pause): the human is unavailable until resume; re-solve;
 - xi3 (goal change): the new utterance is decomposed against the current state; what
   is done stays done, what the new goal contradicts is undone; re-estimate, re-solve;
@@ -590,7 +589,7 @@ class Session:
     def _plan_stale(self) -> bool:
         """Whether what was learned since the plan moves a task still to start by more than
         epsilon (its planned duration now against the plan's)."""
-        started = set(self.done) | {e.task for e in self.running.values()} | set(self.processes)
+        started = self._started()
         return any(
             abs(self.planned_duration(e.task, e.agent) - (e.end - e.start)) > self.config.epsilon
             for e in self.schedule.entries
@@ -866,9 +865,11 @@ class Session:
         return problem, previous
 
     def _people_started(self) -> tuple[list[str], set[str]]:
-        people = [a.id for a in self.team.agents if a.kind == "human"]
-        started = set(self.done) | {e.task for e in self.running.values()} | set(self.processes)
-        return people, started
+        return [a.id for a in self.team.agents if a.kind == "human"], self._started()
+
+    def _started(self) -> set[str]:
+        """Tasks done, running, or left running on their own."""
+        return set(self.done) | {e.task for e in self.running.values()} | set(self.processes)
 
     def install(self, trigger: str, schedule: Schedule) -> None:
         """Make `schedule` (solved for `plan_request()`) the plan and log the re-plan."""
