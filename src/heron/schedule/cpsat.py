@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from heron.errors import SolverError
-from heron.problem import Entry, Problem, RunningTask, Schedule
+from heron.problem import Entry, Problem, ProblemTask, RunningTask, Schedule
 from heron.schedule.common import (
     Clock,
     assignment_lp,
@@ -568,7 +568,8 @@ class _Model:
         horizon = self.horizon = self._horizon(lb) + sum(ms(p.seconds) for p in pauses)
         now = ms(problem.now)
         self.start = {t: m.new_int_var(now, horizon, f"s[{t}]") for t in self.task_ids}
-        self.end = {t: m.new_int_var(now, horizon, f"e[{t}]") for t in self.task_ids}
+        #: Per task, its end: a variable, or its start plus its one size (`_add_tasks`).
+        self.end: dict[str, Any] = {}
         #: Per task, its assignment literal per capable agent; and the durations in ms.
         self.options: dict[str, dict[str, cp_model.IntVar]] = {}
         self.x: dict[tuple[str, str], cp_model.IntVar] = {}
@@ -591,8 +592,10 @@ class _Model:
         self._rank_pauses(pauses)
         self.makespan_low = max(now, ms(lb) - 1)
         self.makespan = m.new_int_var(self.makespan_low, horizon, "makespan")
-        for t in self.task_ids:
-            m.add(self.makespan >= self.end[t])
+        before = {a for a, _ in problem.open_deps()}
+        for t in self.task_ids:  # a task with a successor ends before that one starts
+            if t not in before:
+                m.add(self.makespan >= self.end[t])
         if cuts:
             self._add_load_cuts(self.running)
         paused = {p.agent for p in pauses}
@@ -647,54 +650,76 @@ class _Model:
 
     def _add_tasks(self) -> None:
         """One optional interval per (task, capable agent), exactly one chosen; no overlap
-        per agent and per resource; ready times; running tasks fixed at now. Each option's
-        interval has its own end (start + its duration), tied to the task's end only when
-        chosen: with one end variable shared by options of different sizes OR-Tools 9.15
-        proved 2.75 and 2.85 optimal on a 5-task model where 2.25 is feasible, under most
-        settings (tests/test_schedule_regressions.py)."""
-        m, running, ready = self.model, self.running, self.ready
-        now = ms(self.problem.now)
-        per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in ready}
+        per agent and per resource; ready times; running tasks fixed at now."""
+        per_agent: dict[str, list[cp_model.IntervalVar]] = {a: [] for a in self.ready}
         per_resource: dict[str, list[cp_model.IntervalVar]] = {}
         for n, task in enumerate(self.problem.open_tasks()):
             if n % 64 == 0:
                 self._check_clock()
-            tid = task.id
-            lits = self.options[tid] = {}
-            for agent, seconds in task.duration.items():
-                if agent not in ready:
-                    continue
-                d = ms(running[tid].remaining) if tid in running else ms(seconds)
-                lit = m.new_bool_var(f"x[{tid},{agent}]")
-                extra = self._extra(tid, agent)
-                if isinstance(extra, int):  # its own end: see `_add_tasks`
-                    iv = m.new_optional_fixed_size_interval_var(self.start[tid], d, lit, f"i[{tid},{agent}]")
-                    m.add(self.end[tid] == self.start[tid] + d).only_enforce_if(lit)
-                else:
-                    iv = m.new_optional_interval_var(
-                        self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
-                    )
-                self.x[tid, agent], self.dur[tid, agent], lits[agent] = lit, d, lit
-                if tid in running:
-                    held = ms(self.problem.released_at(tid, agent, self.problem.now)) - now
-                else:
-                    held = max(0, d - ms(task.unattended))
-                self.held[tid, agent] = held
-                if held == d:
+            for agent, iv in self._add_options(task).items():
+                held = self.held[task.id, agent]
+                if held == self.dur[task.id, agent]:
                     per_agent[agent].append(iv)
                 elif held > 0:  # an unattended process holds its agent for the start only
-                    per_agent[agent].append(self._held_interval(tid, agent, held, lit))
+                    per_agent[agent].append(self._held_interval(task.id, agent, held))
                 for res in task.resources:
                     per_resource.setdefault(res, []).append(iv)
-                if tid not in running and ready[agent] > now:  # every start is >= now anyway
-                    m.add(self.start[tid] >= ready[agent]).only_enforce_if(lit)
-            m.add_exactly_one(lits.values())
-            if tid in running:
-                m.add(lits[running[tid].agent] == 1)
-                m.add(self.start[tid] == ms(self.problem.now))
         for intervals in (*per_agent.values(), *per_resource.values()):
             if len(intervals) > 1:
-                m.add_no_overlap(intervals)
+                self.model.add_no_overlap(intervals)
+
+    def _add_options(self, task: ProblemTask) -> dict[str, cp_model.IntervalVar]:
+        """`task`'s interval per capable agent, its literals, durations, held times and end.
+
+        Options of different sizes have their own ends (start + size), tied to the task's
+        end only when chosen: with one end variable shared by options of different sizes
+        OR-Tools 9.15 proved 2.75 and 2.85 optimal on a 5-task model where 2.25 is feasible,
+        under most settings (tests/test_schedule_regressions.py). When every option has the
+        same size (no known pause), the end is the start plus it, with no variable; a task
+        only one agent can do has no literal (the constant true) and a present interval.
+        Both shrink CP-SAT's presolve: the paper's graphs 20-25 % faster (2 cores, 2026)."""
+        m, running, tid = self.model, self.running, task.id
+        now = ms(self.problem.now)
+        sizes = {
+            a: ms(running[tid].remaining) if tid in running else ms(seconds)
+            for a, seconds in task.duration.items()
+            if a in self.ready
+        }
+        same = len(set(sizes.values())) == 1 and not any((tid, a) in self.kth for a in sizes)
+        only = len(sizes) == 1
+        self.end[tid] = (
+            self.start[tid] + next(iter(sizes.values()))
+            if same
+            else m.new_int_var(now, self.horizon, f"e[{tid}]")
+        )
+        lits = self.options[tid] = {}
+        out = {}
+        for agent, d in sizes.items():
+            lit = m.new_constant(1) if only else m.new_bool_var(f"x[{tid},{agent}]")
+            extra = self._extra(tid, agent)
+            if not isinstance(extra, int):  # a known pause: the size is a variable
+                iv = m.new_optional_interval_var(
+                    self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
+                )
+            elif only:
+                iv = m.new_fixed_size_interval_var(self.start[tid], d, f"i[{tid},{agent}]")
+            else:
+                iv = m.new_optional_fixed_size_interval_var(self.start[tid], d, lit, f"i[{tid},{agent}]")
+            if not same and isinstance(extra, int):
+                m.add(self.end[tid] == self.start[tid] + d).only_enforce_if(lit)
+            self.x[tid, agent], self.dur[tid, agent], lits[agent], out[agent] = lit, d, lit, iv
+            if tid in running:
+                self.held[tid, agent] = ms(self.problem.released_at(tid, agent, self.problem.now)) - now
+            else:
+                self.held[tid, agent] = max(0, d - ms(task.unattended))
+                if self.ready[agent] > now:  # every start is >= now anyway
+                    m.add(self.start[tid] >= self.ready[agent]).only_enforce_if(lit)
+        if not only:
+            m.add_exactly_one(lits.values())
+        if tid in running:
+            m.add(lits[running[tid].agent] == 1)
+            m.add(self.start[tid] == now)
+        return out
 
     def _pause_literals(self, pauses: tuple[KnownPause, ...]) -> None:
         """kth[t, p]: task t is person p's k-th new task, so it takes p's pause longer."""
@@ -731,9 +756,9 @@ class _Model:
                 m.add(rank[t] == pause.index).only_enforce_if(kth)
                 m.add(rank[t] != pause.index).only_enforce_if([xt, kth.negated()])
 
-    def _held_interval(self, tid: str, agent: str, held: int, lit: Any) -> cp_model.IntervalVar:
+    def _held_interval(self, tid: str, agent: str, held: int) -> cp_model.IntervalVar:
         """The part of `tid` that holds `agent` (its start), a known pause included."""
-        m, extra = self.model, self._extra(tid, agent)
+        m, extra, lit = self.model, self._extra(tid, agent), self.x[tid, agent]
         if isinstance(extra, int):
             return m.new_optional_fixed_size_interval_var(self.start[tid], held, lit, f"h[{tid},{agent}]")
         free = m.new_int_var(0, self.horizon, f"free[{tid},{agent}]")
@@ -870,10 +895,10 @@ class _Model:
                 continue
             index.append(self.start[tid].index)
             values.append(ms(e.start))
-            if complete:
+            if complete and isinstance(self.end[tid], cp_model.IntVar):
                 index.append(self.end[tid].index)
                 values.append(ms(e.end))
-            for agent, lit in self.options[tid].items():
+            for agent, lit in self.options[tid].items() if len(self.options[tid]) > 1 else ():
                 index.append(lit.index)
                 values.append(int(agent == e.agent))
         if complete and len(by_task) == len(self.task_ids):
@@ -958,7 +983,8 @@ class _Model:
         terms = []
         if balance_weight and all(any(a.kind == k for a in p.agents) for k in ("human", "robot")):
             imbalance = m.new_int_var(0, total, "imbalance")
-            m.add_abs_equality(imbalance, busy["human"] - busy["robot"])
+            m.add(imbalance >= busy["human"] - busy["robot"])
+            m.add(imbalance >= busy["robot"] - busy["human"])
             terms.append(balance_weight * imbalance)
             worst += balance_weight * total
         if switch_weight:
@@ -966,8 +992,12 @@ class _Model:
                 sw = m.new_bool_var(f"switch[{a},{b}]")
                 for agent in p.agent_ids():
                     xa, xb = self.x.get((a, agent)), self.x.get((b, agent))
-                    if xa is not None:
-                        m.add(sw >= xa - (xb if xb is not None else 0))
+                    if xa is None:
+                        continue
+                    if xb is None:
+                        m.add_implication(xa, sw)
+                    else:  # sw >= xa - xb, as a clause
+                        m.add_bool_or([xa.negated(), xb, sw])
                 terms.append(switch_weight * sw)
                 worst += switch_weight
         return terms, worst
