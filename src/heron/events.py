@@ -185,6 +185,15 @@ class Failed(_Event):
     reason: str
 
 
+class CalledOff(_Event):
+    """A goal change called off a running task the new goal does not need."""
+
+    type: Literal["task_called_off"] = "task_called_off"
+    task: str
+    agent: str
+    reason: str
+
+
 class Stopped(_Event):
     """The Session stopped: a task failed and nobody else can do it."""
 
@@ -228,7 +237,9 @@ InputEvent = Annotated[
     | Departed,
     Field(discriminator="type"),
 ]
-RecordEvent = Annotated[SessionStarted | Failed | Stopped | Asked | Replanned, Field(discriminator="type")]
+RecordEvent = Annotated[
+    SessionStarted | Failed | CalledOff | Stopped | Asked | Replanned, Field(discriminator="type")
+]
 Event = Annotated[
     Started
     | Incapable
@@ -246,6 +257,7 @@ Event = Annotated[
     | Departed
     | SessionStarted
     | Failed
+    | CalledOff
     | Stopped
     | Asked
     | Replanned,
@@ -300,4 +312,4 @@ def _message(exc: ValidationError, data: Any, where: str, known: tuple[str, ...]
     return format_validation_error(exc, f"{where} ({kind or 'no type'})")
 
 
-_KNOWN = (*INPUT_TYPES, "session_start", "task_failed", "stopped", "question", "replan")
+_KNOWN = (*INPUT_TYPES, "session_start", "task_failed", "task_called_off", "stopped", "question", "replan")

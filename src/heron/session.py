@@ -46,6 +46,7 @@ from heron.estimate import ESTIMATORS, Estimate, Estimator
 from heron.events import (
     Answered,
     Asked,
+    CalledOff,
     Declined,
     Departed,
     Done,
@@ -90,6 +91,9 @@ class SessionConfig(Frozen):
     execution: Literal["event", "time"] = "event"
     replan_on: tuple[str, ...] = ("performance", "pause", "goal_change", "decline")
     goal_changes: Literal["replan", "ignore"] = "replan"
+    #: A goal change calls off a running task the new goal does not need (the robot
+    #: reaching for the apple when the person says "no apple"): its agent is free at once.
+    call_off_unneeded: bool = True
     #: Plan with what the learner learns during the run (False: keep the durations known
     #: at the start; observations still reach the learner, e.g. for the calibration store).
     learn_online: bool = True
@@ -139,6 +143,8 @@ class GoalChange:
     estimate: Estimate | None = None
     #: Goal conditions given up (a 'drop' answer).
     lost: tuple[str, ...] = ()
+    #: Running tasks the new goal does not need: called off when it is applied.
+    called_off: tuple[str, ...] = ()
 
 
 @dataclass
@@ -183,6 +189,8 @@ class Session:
     dropped: list[str] = field(default_factory=list)
     #: Unattended tasks left running on their own (a pot boiling), by task: they hold no agent.
     processes: dict[str, Executed] = field(default_factory=dict)
+    #: Running tasks a goal change called off (`end`: when), in order: drivers stop them.
+    called_off: list[Executed] = field(default_factory=list)
     now: float = 0.0
     #: Set by a driver that solves elsewhere (the console's worker processes): a re-plan is
     #: then queued in `pending` and installed by `install()`; the re-timed plan serves meanwhile.
@@ -644,8 +652,23 @@ class Session:
         if change.estimate is None:
             self.scored_graph = change.graph  # the person still wants it: success is judged on it
             return
+        for task in change.called_off:
+            self._call_off(task)
         self.graph, self.estimate = change.graph, change.estimate
         self._replan("goal_change")
+
+    def _call_off(self, task: str) -> None:
+        """Stop the running `task` (the new goal does not need it): its agent is free now,
+        where the task began, and the world is as if it had not started."""
+        ex = next(e for e in self.running.values() if e.task == task)
+        del self.running[ex.agent]
+        self.world.busy.pop(self.graph.get(task).obj, None)
+        start = self.problem.task(task).start_location
+        if start is not None:
+            self.location[ex.agent] = start
+        ex.end = self.now
+        self.called_off.append(ex)
+        self._log(CalledOff(task=task, agent=ex.agent, reason="the new goal does not need it"))
 
     def work_out(self, event: Utterance | Answered) -> GoalChange:
         """What `event` (an instruction, or an answer that drops part of the goal) changes,
@@ -660,10 +683,10 @@ class Session:
         new = self.decomposer.decompose(event.text, self.scene, current=self.graph.goal)
         if self._same_goal(new):
             return GoalChange()
-        merged = self._merge(new)
         if self.config.goal_changes == "ignore" or "goal_change" not in self.config.replan_on:
-            return GoalChange(merged)
-        return GoalChange(merged, self.estimator.estimate(merged, self.scene, self.team))
+            return GoalChange(self._merge(new, call_off=False)[0])
+        merged, off = self._merge(new, call_off=self.config.call_off_unneeded)
+        return GoalChange(merged, self.estimator.estimate(merged, self.scene, self.team), called_off=off)
 
     def expect(self, event: Utterance | Answered, change: GoalChange) -> None:
         """Apply `change`, worked out for `event` from this very state (by `work_out`, e.g.
@@ -767,11 +790,15 @@ class Session:
         ptask = self.problem.find_task(task)
         return ptask.end_location if ptask is not None else None
 
-    def world_after_running(self) -> World:
-        """The world as the running tasks will leave it: where a new goal is planned from."""
+    def world_after_running(self, but: frozenset[str] = frozenset()) -> World:
+        """The world as the running tasks (`but` these, called off) will leave it: where a
+        new goal is planned from."""
         world = self.world.copy()
+        for task in but:
+            world.busy.pop(self.graph.get(task).obj, None)
         for task in self._under_way():
-            world.finish(self.graph.get(task))
+            if task not in but:
+                world.finish(self.graph.get(task))
         return world
 
     def _under_way(self) -> list[str]:
@@ -779,8 +806,9 @@ class Session:
         (a pot heating on its own still holds the pot)."""
         return [*(e.task for e in self.running.values()), *self.processes]
 
-    def _merge(self, new: TaskGraph) -> TaskGraph:
-        """The new goal planned from the state the running tasks leave: done stays done.
+    def _merge(self, new: TaskGraph, call_off: bool) -> tuple[TaskGraph, tuple[str, ...]]:
+        """The new goal planned from the state the running tasks leave: done stays done;
+        with `call_off`, also the running tasks it does not need (called off, `_unneeded`).
 
         What the new goal contradicts (an apple already in the bowl) is undone because the
         planner must reach its conditions (`Apple not in Bowl`) from this state. The graph
@@ -789,10 +817,12 @@ class Session:
         """
         from heron.decompose.planner import plan_goal
 
-        world = self.world_after_running()
-        running = self._under_way()
         assert new.goal is not None
-        remaining = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
+        remaining = plan_goal(new.goal, self.scene, world=self.world_after_running(), allow_empty=True)
+        off: tuple[str, ...] = ()
+        if call_off:
+            off, remaining = self._unneeded(new, remaining)
+        running = [t for t in self._under_way() if t not in off]
         kept = [t for t in self.graph.tasks if t.id in self.done or t.id in running]
         used = {t.id for t in kept}
         bases = {t.base_id for t in kept}
@@ -813,7 +843,29 @@ class Session:
         deps += [(names[a], names[b]) for a, b in remaining.deps]
         deps += self._waits_on_running(running, fresh, deps)  # repeats go in dict.fromkeys below
         tasks = (*kept, *fresh)
-        return TaskGraph(tasks=tasks, deps=tuple(dict.fromkeys(deps)), goal=remaining.goal).reduced()
+        return TaskGraph(tasks=tasks, deps=tuple(dict.fromkeys(deps)), goal=remaining.goal).reduced(), off
+
+    def _unneeded(self, new: TaskGraph, remaining: TaskGraph) -> tuple[tuple[str, ...], TaskGraph]:
+        """The running tasks the new goal does not need, and its plan without them.
+
+        A task an agent is doing (not a process left running) is not needed when the new
+        goal, planned from the world as if it had not started, neither does it again nor
+        takes more steps than with it finished: the apple being fetched for a salad that
+        is now without apple. Tried one by one, in agent order, each with those already
+        called off.
+        """
+        from heron.decompose.planner import plan_goal
+
+        assert new.goal is not None
+        off: list[str] = []
+        for _, ex in sorted(self.running.items()):
+            step = self.graph.get(ex.task)
+            world = self.world_after_running(but=frozenset([*off, ex.task]))
+            alt = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
+            if len(alt.tasks) <= len(remaining.tasks) and all(t.base_id != step.base_id for t in alt.tasks):
+                off.append(ex.task)
+                remaining = alt
+        return tuple(off), remaining
 
     def _waits_on_running(
         self, running: list[str], fresh: list[SubTask], deps: list[tuple[str, str]]
@@ -1084,6 +1136,9 @@ class Session:
             "declined": sorted([a, t] for a, tasks in self.declined.items() for t in tasks),
             "questions": [q.text for q in self.questions.values()],
             "dropped_conditions": list(self.dropped),
+            "called_off": [
+                [e.agent, e.task, round(e.start, 3), round(e.end or e.start, 3)] for e in self.called_off
+            ],
             "estimates": self.estimation_records(),
             "churn": [
                 {

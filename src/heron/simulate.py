@@ -210,6 +210,8 @@ def _trial(graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method
     learner: DurationLearner = (
         HierarchicalLearner.for_team(team, setup.priors) if method.learns else NullLearner()
     )
+    if executor is not None:  # an executor carries a task out whole as it starts: none is called off
+        config = config.replace(call_off_unneeded=False)
     session = Session(
         scene=scene, team=team, graph=graph, config=config, estimator=estimator, learner=learner
     )
@@ -217,7 +219,7 @@ def _trial(graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method
     horizon = MAX_TIME_FACTOR * max(session.schedule.makespan or 60.0, 60.0)
     run = _Run(env, session, truth, models, method, executor, executor_agents, horizon, len(team.agents))
     for agent in team.agents:
-        env.process(AgentProcess(agent.id, agent.kind, run).process())
+        run.procs[agent.id] = env.process(AgentProcess(agent.id, agent.kind, run).process())
     env.run(until=horizon)
     kappa = {h: m.kappa for h, m in models.items()}
     return Trial(session, seed, mode, kappa, method.estimator, options, dict(setup.priors))
@@ -258,6 +260,8 @@ class _Run:
     graph_ids: tuple[str, ...] = field(init=False)
     #: Each busy person's draw, and whether their pause has begun (for xi1 reports).
     current: dict[str, tuple[TaskDraw, bool]] = field(default_factory=dict)
+    #: Each agent's SimPy process: a task a goal change calls off is interrupted.
+    procs: dict[str, simpy.Process] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.changed = self.env.event()
@@ -392,13 +396,19 @@ class AgentProcess:
                 s.execution_failed(task, agent, env.now, failure.reason)
                 run.notify()
                 return
-        self.here = run.truth.end_location(task, self.here)
+        here, self.here = self.here, run.truth.end_location(task, self.here)
         unattended = run.truth.unattended(task)  # a process that runs on its own after the start
         draw = TaskDraw(base_duration=true_dur - unattended)
         if self.kind == "human":
             draw = run.models[agent].next_task(true_dur - unattended, env.now)
             run.current[agent] = (draw, False)
-        yield from self._work(draw)
+        try:
+            yield from self._work(draw)
+        except simpy.Interrupt:  # a goal change called the task off: free where it began
+            run.current.pop(agent, None)
+            self.here = here
+            yield from self._sit_out_pause()
+            return
         run.current.pop(agent, None)
         if unattended > 0:  # the agent leaves it running and is free; it ends by itself
             s.release(agent, env.now)
@@ -427,6 +437,14 @@ class AgentProcess:
         s.resume(self.agent, env.now)
         yield env.timeout(draw.base_duration - draw.pause_offset)
 
+    def _sit_out_pause(self) -> Generator[simpy.Event, Any, None]:
+        """A person whose task is called off during their pause is still away until it ends."""
+        s, env = self.run.session, self.run.env
+        until = s.paused_until.get(self.agent, 0.0)
+        if until > env.now:
+            yield env.timeout(until - env.now)
+            s.resume(self.agent, env.now)
+
     def _after(self, draw: TaskDraw) -> None:
         """xi1 reports when a robot finishes, step-wise re-plans, the person's goal change."""
         run, s, now = self.run, self.run.session, self.run.env.now
@@ -441,7 +459,10 @@ class AgentProcess:
         if run.method.step_replan and not s.finished():
             s.step_replan(now)
         if draw.goal_change_after and s.graph.goal is not None and not run.method.knows_future:
+            before = len(s.called_off)
             s.utterance(goal_change_utterance(s.graph.goal.dish), now)
+            for ex in s.called_off[before:]:
+                run.procs[ex.agent].interrupt("called off")
             run.sync_truth()
         run.notify()
 

@@ -49,7 +49,10 @@ class ExecutionResult(Frozen):
 
 @runtime_checkable
 class RobotExecutor(Protocol):
-    """What a robot bridge implements: do `task` as `agent`, return when done or failed."""
+    """What a robot bridge implements: do `task` as `agent`, return when done or failed.
+
+    The console cancels the coroutine (`asyncio.CancelledError` inside it) when a goal
+    change calls the task off: a bridge should stop the robot then and re-raise."""
 
     async def execute(
         self, agent: str, task: SubTask, locations: Grounding, seconds: float

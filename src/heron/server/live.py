@@ -223,6 +223,8 @@ class LiveSession:
     _robot_task: asyncio.Task | None = None
     _solving: asyncio.Task | None = None
     _background: set[asyncio.Task] = field(default_factory=set)
+    #: The executor's run of each robot's task: cancelled when a goal change calls it off.
+    _executing: dict[str, asyncio.Task] = field(default_factory=dict)
     lock: asyncio.Lock = field(default_factory=asyncio.Lock)
     #: A new session made elsewhere (`make_session`, in a worker): nothing is stored for it yet.
     made: InitVar[Session | None] = None
@@ -431,7 +433,8 @@ class LiveSession:
                     dropped = False
                     trigger = "+".join(dict.fromkeys(s.pending[:asked]))
                     del s.pending[:asked]  # what came after this solve started is solved next
-                    seen, started = s.schedule, set(s.done) | {e.task for e in s.running.values()}
+                    started = {*s.done, *(e.task for e in (*s.running.values(), *s.called_off))}
+                    seen = s.schedule
                     s.install(trigger, schedule)
                     words = describe_changes(seen, s.schedule, self.human(), started)
                     self.changes.append(
@@ -608,9 +611,25 @@ class LiveSession:
 
     def _feed(self, event: InputEvent) -> None:
         """Apply an input event already in the store (a heavy one's work is done: `_work_out`)."""
-        self.session.apply(event)
+        s = self.session
+        before = len(s.called_off)
+        s.apply(event)
         self.gen += 1
+        for ex in s.called_off[before:]:
+            self._called_off(ex.agent, ex.task)
         self._changed()
+
+    def _called_off(self, agent: str, task: str) -> None:
+        """A goal change called off `agent`'s running task: stop the robot's executor, and
+        say so (the person's own task: they can stop)."""
+        run = self._executing.get(agent)
+        if run is not None:
+            run.cancel()
+        who = "you" if agent == self.human() else f"the {agent}"
+        line = f"{who} can stop {task}" if who == "you" else f"{who} stopped {task}"
+        lines = [f"{line}: the new goal does not need it"]
+        count = len(self.session.replans) - 1
+        self.changes.append({"t": self.session.now, "count": count, "trigger": "goal_change", "lines": lines})
 
     # ------------------------------------------------------------ the robot
     def start_robot(self) -> None:
@@ -650,8 +669,19 @@ class LiveSession:
         s = self.session
         ex = s.running[robot]
         seconds = ex.start + ex.planned - self.clock()
-        result = await self._execute(robot, ex.task, seconds)
+        run = asyncio.ensure_future(self._execute(robot, ex.task, seconds))
+        self._executing[robot] = run
+        try:
+            result = await run
+        except asyncio.CancelledError:
+            if s.running.get(robot) is ex:
+                raise  # the server stops, not a call-off
+            return
+        finally:
+            self._executing.pop(robot, None)
         async with self.lock:
+            if s.running.get(robot) is not ex:
+                return  # called off by a goal change while the robot finished
             self._advance_locked()
             t = self.clock()
             data: dict = {"type": "task_done", "task": ex.task, "agent": robot, "t": t, "paused": 0.0}
