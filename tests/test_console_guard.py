@@ -17,7 +17,7 @@ pytest.importorskip("fastapi")
 from fastapi.testclient import TestClient
 
 from heron.server.app import create_app
-from heron.server.guards import archive_finished
+from heron.server.guards import archive_due
 from heron.server.live import LiveSession
 from heron.server.security import host_name
 from heron.server.store import EventStore
@@ -242,16 +242,9 @@ def test_finished_sessions_are_archived_and_not_rebuilt(tmp_path):
         assert raw.execute("SELECT COUNT(*) FROM sessions WHERE id = 'old'").fetchone()[0] == 1  # kept
 
 
-def test_archive_finished_waits_for_the_configured_time(tmp_path):
+def test_archive_due_waits_for_the_configured_time(tmp_path):
     store = EventStore(tmp_path / "f.db")
-
-    class Done:
-        class session:
-            @staticmethod
-            def finished() -> bool:
-                return True
-
-    sessions = {"s": Done()}
-    assert archive_finished(sessions, store, after=3600.0) == [] and "s" in sessions
-    assert archive_finished(sessions, store, after=0.0) == ["s"] and not sessions
+    assert archive_due(store, ["s"], after=3600.0) == [] and not store.is_archived("s")
+    assert store.finished_at("s") is not None  # first seen finished now: counted from here
+    assert archive_due(store, ["s"], after=0.0) == ["s"]
     assert store.is_archived("s")

@@ -34,7 +34,7 @@ from heron.executors import RobotExecutor
 from heron.executors.simulated import SimulatedRobot
 from heron.limits import limit
 from heron.scene import bundled_scene_names
-from heron.server.guards import add_error_handlers, add_login, archive_finished, archive_seconds
+from heron.server.guards import add_error_handlers, add_login, archive_due, archive_seconds
 from heron.server.live import LiveSession, Rejected, Solvers, make_session, scene_dishes
 from heron.server.reads import LONG_POLL, FastReads
 from heron.server.security import LOOPBACK_HOSTS, Guard
@@ -183,7 +183,14 @@ class Console:
                 await asyncio.sleep(0)  # requests are served between two sessions' ticks
             if time.monotonic() - last_archive >= min(5.0, max(0.05, self.archive_after / 4)):
                 last_archive = time.monotonic()
-                archive_finished(self.sessions, self.store, self.archive_after)
+                await self.archive()
+
+    async def archive(self) -> None:
+        """Archive the sessions finished long enough ago (the store's commits in a thread)."""
+        finished = [sid for sid, live in self.sessions.items() if live.session.finished()]
+        if finished:
+            for sid in await asyncio.to_thread(archive_due, self.store, finished, self.archive_after):
+                self.sessions.pop(sid, None)
 
     def get(self, sid: str) -> LiveSession:
         if sid in self.broken:

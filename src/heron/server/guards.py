@@ -20,7 +20,6 @@ from heron.limits import limit
 from heron.server.security import COOKIE, cookie_value, token_matches
 
 if TYPE_CHECKING:
-    from heron.server.live import LiveSession
     from heron.server.store import EventStore
 
 
@@ -87,16 +86,15 @@ def archive_seconds() -> float:
     return float(limit("archive_after_s"))
 
 
-def archive_finished(sessions: dict[str, LiveSession], store: EventStore, after: float) -> list[str]:
-    """Archive sessions finished at least `after` seconds ago; returns their ids."""
+def archive_due(store: EventStore, finished: list[str], after: float) -> list[str]:
+    """Record when each of the `finished` sessions was first seen finished and archive those
+    finished at least `after` seconds ago; their ids. Only the store is touched, so the
+    console runs it in a thread: each first record is a commit that waits for the disk and
+    for the writer thread's batch, which on the event loop stalled every request."""
     now = time.time()
     archived = []
-    for sid, live in list(sessions.items()):
-        if not live.session.finished():
-            continue
-        finished_at = store.mark_finished(sid, now)
-        if now - finished_at >= after:
+    for sid in finished:
+        if now - store.mark_finished(sid, now) >= after:
             store.archive(sid, now)
-            del sessions[sid]
             archived.append(sid)
     return archived

@@ -230,9 +230,14 @@ class EventStore:
         return row is not None
 
     def create(self, session_id: str, spec: dict, created: float) -> None:
+        """Record a new session. It has no events yet, so its first `submit` counts none: a
+        COUNT there runs on the caller's thread (the console's event loop) under the lock the
+        writer holds through each commit, and stalled every request while it waited."""
         with self._lock:
             self._db.execute("INSERT INTO sessions VALUES (?, ?, ?)", (session_id, json.dumps(spec), created))
             self._db.commit()
+        with self._submit_lock:
+            self._next.setdefault(session_id, 0)
 
     def sessions(self) -> list[tuple[str, dict, float]]:
         with self._lock:
