@@ -97,7 +97,8 @@ def test_a_goal_change_worked_out_in_a_worker_applies_as_here(monkeypatch):
     _forget_caches()
     pool = Solvers(1)
     try:
-        change = asyncio.run(pool.run(work_out_change, there.without_history(), Utterance(t=2.0, text=TEXT)))
+        sent = there.without_history()
+        change, _ = asyncio.run(pool.run(work_out_change, sent, Utterance(t=2.0, text=TEXT)))
     finally:
         pool.close()
     assert isinstance(change, GoalChange) and change.graph is not None and change.estimate is not None
@@ -134,8 +135,8 @@ def test_an_expectation_serves_only_its_own_event_at_its_own_state():
 def test_an_instruction_that_cannot_be_done_is_refused_with_its_reason():
     s = _started()
     sent = pickle.loads(pickle.dumps(s.without_history()))  # as a worker gets it
-    why = work_out_change(sent, Utterance(t=2.0, text="make sushi"))
-    assert isinstance(why, str) and "sushi" in why
+    why, made = work_out_change(sent, Utterance(t=2.0, text="make sushi"))
+    assert isinstance(why, str) and "sushi" in why and made is None
 
 
 def _live(tmp_path, planners: Solvers | None) -> LiveSession:

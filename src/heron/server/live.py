@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import copy
 import functools
 import json
 import logging
@@ -47,11 +48,13 @@ from heron.executors import ExecutionResult, RobotExecutor
 from heron.executors.simulated import SimulatedRobot
 from heron.grounding import ground_graph
 from heron.problem import Entry, Schedule
+from heron.server.decompositions import Remembered, decomposition_key, known, remember
 from heron.server.scenes import console_scene
 from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
 from heron.server.workers import Solvers
 from heron.session import GoalChange, Session, SessionConfig
+from heron.tasks import TaskGraph
 
 log = logging.getLogger(__name__)
 MAX_UTTERANCE = 300
@@ -90,17 +93,26 @@ def build_session(spec: dict) -> Session | str:
         return str(exc)
 
 
-def work_out_change(session: Session, event: Utterance | Answered) -> GoalChange | str:
+def work_out_change(
+    session: Session, event: Utterance | Answered, decomposed: TaskGraph | None = None
+) -> tuple[GoalChange | str, TaskGraph | None]:
     """In a worker: what an instruction or a 'drop' answer changes (`Session.work_out`, on
-    `session.without_history()`), or why it cannot be done. Decomposing, planning and
-    estimating are Python that would otherwise hold the server's interpreter for tens of
-    milliseconds, up to a second when the task planner runs."""
+    `session.without_history()`), or why it cannot be done; and the instruction's own
+    decomposition when it was made here, for the server to keep (`decompositions`).
+    `decomposed` is the one the server kept for this instruction, kitchen and goal.
+    Decomposing, planning and estimating are Python that would otherwise hold the server's
+    interpreter for tens of milliseconds, up to a second when the task planner runs."""
+    view = copy.copy(session)  # the decomposer is swapped on this copy only
+    remembered = None
+    if isinstance(event, Utterance):
+        remembered = Remembered(session.decomposer, session.scene, event.text, session.graph.goal, decomposed)
+        view.decomposer = remembered
     try:
         if isinstance(event, Utterance):
             parse_goal(event.text, session.graph.goal)
-        return session.work_out(event)
+        return view.work_out(event), remembered.made if remembered is not None else None
     except HeronError as exc:
-        return str(exc)
+        return str(exc), None
 
 
 async def make_session(spec: dict, solvers: Solvers | None) -> Session:
@@ -551,15 +563,18 @@ class LiveSession:
         s = self.session
         if isinstance(event, Answered) and not event.drop:
             return  # the person keeps the task: nothing to work out
+        key = decomposition_key(s, event.text) if isinstance(event, Utterance) else None
+        kept = known(key)
         try:
             if self.planners is None:
-                result = await asyncio.to_thread(work_out_change, s, event)
+                result, made = await asyncio.to_thread(work_out_change, s, event, kept)
             else:
-                result = await self.planners.run(work_out_change, s.without_history(), event)
+                result, made = await self.planners.run(work_out_change, s.without_history(), event, kept)
         except BrokenProcessPool:
             what = "instruction" if isinstance(event, Utterance) else "answer"
             why = f"a planner worker process died twice working out this {what}; nothing was stored"
             raise Rejected(503, why + " or changed, send it again") from None
+        remember(key, made)
         if isinstance(result, str):
             raise Rejected(422, result)
         s.expect(event, result)

@@ -70,6 +70,12 @@ def _reduce_scene(scene: Scene) -> tuple[Callable[[str, bytes], Scene], tuple[st
     return _shared_scene, (hit[1], hit[2])
 
 
+def scene_digest(scene: Scene) -> str:
+    """The digest `scene` is sent under: of its pickled bytes, so the same digest means the
+    same kitchen (computed once per kitchen object)."""
+    return _reduce_scene(scene)[1][0]
+
+
 def _shared_scene(digest: str, blob: bytes) -> Scene:
     """The kitchen with these bytes: rebuilt the first time, the same object after that."""
     scene = _BY_DIGEST.get(digest)
