@@ -10,6 +10,7 @@ from heron.api import benchmark_scene, benchmark_task, replay, simulate
 from heron.decompose.recipes import RecipeDecomposer
 from heron.session import Session, SessionConfig
 from heron.simulate import simulate as run_trial
+from heron.trace import format_trace
 
 
 @pytest.fixture
@@ -91,6 +92,7 @@ def test_a_simulated_trial_stops_the_robot_and_replays(tmp_path):
     after = min(e.start for e in s.done.values() if e.agent == "robot" and e.start >= said)
     assert after < off.start + s.initial[("pickup_Apple", "robot")]
     assert trial.results()["success"] and "pickup_Apple" not in s.done
+    assert ">>> robot stops pickup_Apple: the new goal does not need it." in format_trace(s, "make a salad")
     session, _, _ = replay(log)
     assert session.results() == trial.results()
     assert [(e.agent, e.task, e.end) for e in session.called_off] == [(off.agent, off.task, off.end)]

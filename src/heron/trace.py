@@ -21,6 +21,12 @@ def format_trace(session: Session, goal: str) -> str:
         until = plans[i + 1].time if i + 1 < len(plans) else float("inf")
         if i > 0:
             out += ["", *_interrupt(rp, _cause(session.events, rp.time))]
+            if rp.trigger == "goal_change":
+                out += [
+                    f">>> {e.agent} stops {e.task}: the new goal does not need it."
+                    for e in session.called_off
+                    if abs((e.end or 0.0) - rp.time) < 1e-9
+                ]
             out.append(f"--- Triggering Dynamic Re-planning (Count: {rp.count}) ---")
         out += _schedule_block(rp, [e for e in humans if rp.time <= e.start < until])
     out += [f"!!! FAILED: {failure}" for failure in session.failures]
