@@ -989,18 +989,30 @@ class _Model:
             worst += balance_weight * total
         if switch_weight:
             for a, b in p.open_deps():
-                sw = m.new_bool_var(f"switch[{a},{b}]")
-                for agent in p.agent_ids():
-                    xa, xb = self.x.get((a, agent)), self.x.get((b, agent))
-                    if xa is None:
-                        continue
-                    if xb is None:
-                        m.add_implication(xa, sw)
-                    else:  # sw >= xa - xb, as a clause
-                        m.add_bool_or([xa.negated(), xb, sw])
-                terms.append(switch_weight * sw)
+                terms.append(switch_weight * self._switch(a, b))
                 worst += switch_weight
         return terms, worst
+
+    def _switch(self, a: str, b: str) -> Any:
+        """1 when `a` and `b` go to different agents (0/1, or an expression of the model):
+        a literal >= x[a, g] - x[b, g] for every agent g. When one of the two tasks has one
+        agent only, it is 1 - (the other's literal for that agent), or a constant, with no
+        variable or constraint of its own (a smaller model: the paper's graphs have many
+        human-only tasks)."""
+        one_a, one_b = len(self.options[a]) == 1, len(self.options[b]) == 1
+        if one_a or one_b:
+            agent = next(iter(self.options[a] if one_a else self.options[b]))
+            other = self.options[b if one_a else a].get(agent)
+            return 1 if other is None else 1 - other
+        m = self.model
+        sw = m.new_bool_var(f"switch[{a},{b}]")
+        for agent, xa in self.options[a].items():
+            xb = self.options[b].get(agent)
+            if xb is None:
+                m.add_implication(xa, sw)
+            else:  # sw >= xa - xb, as a clause
+                m.add_bool_or([xa.negated(), xb, sw])
+        return sw
 
     def run(
         self,
