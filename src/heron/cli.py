@@ -25,6 +25,23 @@ if TYPE_CHECKING:
     from heron.problem import Problem, Schedule
 
 
+@contextlib.contextmanager
+def _imports_without_gc() -> Iterator[None]:
+    """Import a command's modules with the cyclic garbage collector paused: the imports
+    allocate hundreds of thousands of long-lived objects (pydantic's schemas, numpy,
+    OR-Tools) and nothing to collect, and the collections they set off took about 7 %
+    of `heron solve`'s CPU time (2 cores, 2026). Then those objects are frozen (left out of
+    later collections) and the collector is back as it was."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if was:
+            gc.enable()
+
+
 def _lazy(name: str) -> ModuleType:
     """`name`, imported on first attribute use: `heron --help` need not load the solvers,
     scipy or the physics (they took most of the 1.4 s start-up)."""
@@ -205,9 +222,12 @@ def solve(
     gantt_path: GanttOpt = None,
 ) -> None:
     """Schedule a Problem file."""
-    from heron.problem import load_problem
-    from heron.schedule import solve as solve_problem
+    with _imports_without_gc():
+        from heron.problem import load_problem
+        from heron.schedule import SCHEDULERS
+        from heron.schedule import solve as solve_problem
 
+        SCHEDULERS.factory(solver)  # the solver's modules (a wrong name fails here as it would below)
     _check_gantt(gantt_path)
     problem = load_problem(file)
     schedule = solve_problem(problem, solver=solver, time_limit=time_limit)
