@@ -164,3 +164,31 @@ def test_the_console_cancels_the_robot_executor_and_says_so(tmp_path):
     assert "the robot stopped pickup_Apple: the new goal does not need it" in lines
     assert [e.task for e in live.session.called_off] == ["pickup_Apple"]
     assert [e.task for e in rebuilt.session.called_off] == ["pickup_Apple"]
+
+
+def test_the_console_tells_the_person_to_stop_and_refuses_a_late_done(tmp_path):
+    """The person is fetching the apple when they say "salad without apple": the page says
+    they can stop, and a "done" for it afterwards is refused with the reason."""
+    from heron.server.live import LiveSession, Rejected
+    from heron.server.store import EventStore
+
+    async def run() -> tuple[LiveSession, Rejected]:
+        store = EventStore(tmp_path / "c.db")
+        spec = {"goal": "make a salad", "scene": "FloorPlan1"}
+        created = time.time()
+        store.create("s1", spec, created)
+        live = LiveSession("s1", spec, created, store, speed=1.0)
+        await live.apply({"type": "task_started", "task": "pickup_Apple"})
+        await live.apply({"type": "utterance", "text": "salad without apple"})
+        with pytest.raises(Rejected) as refused:
+            await live.apply({"type": "task_done"})
+        return live, refused.value
+
+    live, refused = asyncio.run(run())
+    assert [(e.agent, e.task) for e in live.session.called_off] == [("human", "pickup_Apple")]
+    assert live.state()["human"]["current"] is None
+    lines = [line for c in live.changes for line in c["lines"]]
+    assert "you can stop pickup_Apple: the new goal does not need it" in lines
+    assert refused.status == 409
+    assert str(refused).startswith("pickup_Apple was called off at 0:0"), str(refused)
+    assert str(refused).endswith(": the new goal does not need it")

@@ -482,6 +482,7 @@ class LiveSession:
             self._check_start(event.get("task") or "", h)
         elif kind == "task_done":
             if h not in s.running:
+                self._check_called_off(h)
                 raise Rejected(409, "nothing to finish: you have not started a task")
             if event.get("task") and event["task"] != s.running[h].task:
                 raise Rejected(409, f"you are doing {s.running[h].task}, not {event['task']}")
@@ -495,6 +496,15 @@ class LiveSession:
             self._check_decline(event, h)
         elif kind == "utterance":
             self._check_utterance((event.get("text") or "").strip())
+
+    def _check_called_off(self, h: str) -> None:
+        """A "done" for the task a goal change called off since the person's last one says so."""
+        s = self.session
+        off = [e for e in s.called_off if e.agent == h]
+        last_done = max((e.end or 0.0 for e in s.done.values() if e.agent == h), default=-1.0)
+        if off and (off[-1].end or 0.0) >= last_done:
+            why = f"{off[-1].task} was called off at {clock_text(off[-1].end or 0.0)}"
+            raise Rejected(409, f"{why}: the new goal does not need it")
 
     def _check_start(self, task: str, h: str) -> None:
         s = self.session
