@@ -124,13 +124,21 @@ def time_grid(problem: Problem) -> int:
     dependencies allow has all its times on this grid, and such a schedule is optimal
     (the secondary terms depend only on who does what), so the optimal makespan is a
     multiple of it."""
-    return math.gcd(*(ms(t) for t in model_times(problem))) or 1
+    return grid_of(problem)[0]
 
 
 def whole_ms(problem: Problem) -> bool:
     """Whether every time is a whole number of ms, so the model (in ms) is the problem
     itself and the lower bound (in seconds) is a bound of the model's makespan too."""
-    return all(abs(t * MS - round(t * MS)) < 1e-6 for t in model_times(problem))
+    return grid_of(problem)[1]
+
+
+def grid_of(problem: Problem) -> tuple[int, bool]:
+    """`time_grid` and `whole_ms` in one pass over the model's times."""
+    scaled = [t * MS for t in model_times(problem)]
+    steps = [round(t) for t in scaled]
+    whole = all(abs(t - r) < 1e-6 for t, r in zip(scaled, steps, strict=True))
+    return math.gcd(*steps) or 1, whole
 
 
 @dataclass
@@ -220,13 +228,13 @@ class CpSatScheduler:
         leaves the model as it was: one grid step more on the makespan's lower bound (10 ms)
         proves nothing useful and sent CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
         Returns (the answer or None, the bound, the model to reuse, that schedule)."""
-        grid = time_grid(problem)
+        grid, whole = grid_of(problem)
         cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
         model = _Model.build(problem, [], lb, clock, reserve, cuts=False)
         if model is None:
             return None, lb, None, None
         model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-        low = cap if whole_ms(problem) else ms(lb) - 1
+        low = cap if whole else ms(lb) - 1
         model.set_makespan_domain(low, min(cap, model.horizon))
         det = self.deterministic
         budget = min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit) if det else min(
@@ -571,8 +579,8 @@ class _Model:
         #: Per task, its end: a variable, or its start plus its one size (`_add_tasks`).
         self.end: dict[str, Any] = {}
         #: Per task, its assignment literal per capable agent; and the durations in ms.
-        self.options: dict[str, dict[str, cp_model.IntVar]] = {}
-        self.x: dict[tuple[str, str], cp_model.IntVar] = {}
+        self.options: dict[str, dict[str, Any]] = {}
+        self.x: dict[tuple[str, str], Any] = {}
         self.dur: dict[tuple[str, str], int] = {}
         #: ms the agent is held: the duration minus an unattended process (0 once released)
         self.held: dict[tuple[str, str], int] = {}
@@ -692,10 +700,10 @@ class _Model:
             if same
             else m.new_int_var(now, self.horizon, f"e[{tid}]")
         )
-        lits = self.options[tid] = {}
+        lits = self.options[tid] = self._option_literals(tid, list(sizes))
         out = {}
         for agent, d in sizes.items():
-            lit = m.new_constant(1) if only else m.new_bool_var(f"x[{tid},{agent}]")
+            lit = lits[agent]
             extra = self._extra(tid, agent)
             if not isinstance(extra, int):  # a known pause: the size is a variable
                 iv = m.new_optional_interval_var(
@@ -714,12 +722,24 @@ class _Model:
                 self.held[tid, agent] = max(0, d - ms(task.unattended))
                 if self.ready[agent] > now:  # every start is >= now anyway
                     m.add(self.start[tid] >= self.ready[agent]).only_enforce_if(lit)
-        if not only:
+        if len(lits) > 2:
             m.add_exactly_one(lits.values())
         if tid in running:
             m.add(lits[running[tid].agent] == 1)
             m.add(self.start[tid] == now)
         return out
+
+    def _option_literals(self, tid: str, agents: list[str]) -> dict[str, Any]:
+        """Per agent, the literal "`agent` does `tid`": the constant true for one agent; a
+        variable and its negation for two (exactly one by construction); else a variable
+        each (with `add_exactly_one`, added by the caller)."""
+        m = self.model
+        if len(agents) == 1:
+            return {agents[0]: m.new_constant(1)}
+        if len(agents) == 2:
+            first = m.new_bool_var(f"x[{tid},{agents[0]}]")
+            return {agents[0]: first, agents[1]: first.negated()}
+        return {a: m.new_bool_var(f"x[{tid},{a}]") for a in agents}
 
     def _pause_literals(self, pauses: tuple[KnownPause, ...]) -> None:
         """kth[t, p]: task t is person p's k-th new task, so it takes p's pause longer."""
@@ -899,8 +919,9 @@ class _Model:
                 index.append(self.end[tid].index)
                 values.append(ms(e.end))
             for agent, lit in self.options[tid].items() if len(self.options[tid]) > 1 else ():
-                index.append(lit.index)
-                values.append(int(agent == e.agent))
+                if isinstance(lit, cp_model.IntVar):  # not a negation (two agents: the first's)
+                    index.append(lit.index)
+                    values.append(int(agent == e.agent))
         if complete and len(by_task) == len(self.task_ids):
             index.append(self.makespan.index)
             values.append(max(ms(e.end) for e in hint))
