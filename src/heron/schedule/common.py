@@ -99,9 +99,10 @@ def free_from(problem: Problem) -> dict[str, float]:
     return out
 
 
-def fastest_attended(problem: Problem) -> dict[str, float]:
-    """Every open task's shortest time holding an agent (an unattended process frees it)."""
-    full = fastest_all(problem)
+def fastest_attended(problem: Problem, full: dict[str, float] | None = None) -> dict[str, float]:
+    """Every open task's shortest time holding an agent (an unattended process frees it);
+    `full`: `fastest_all(problem)` if already at hand."""
+    full = fastest_all(problem) if full is None else full
     return {tid: max(0.0, w - problem.task(tid).unattended) for tid, w in full.items()}
 
 
@@ -140,8 +141,8 @@ def lower_bound(problem: Problem, lp: bool = True, lp_seconds: float | None = No
         start = max([base, *(finish[p] for p in g.predecessors(tid))])
         finish[tid] = start + work[tid]
     path = max(finish.values())
-    attended = fastest_attended(problem)  # agents are held only for the attended part
-    load = load_bound(problem, sum(w for t, w in attended.items() if t not in running))
+    attended = fastest_attended(problem, work)  # agents are held only for the attended part
+    load = load_bound(problem, sum(w for t, w in attended.items() if t not in running), ready)
     tail: dict[str, float] = {}
     for tid in reversed(order):
         tail[tid] = max((work[s] + tail[s] for s in g.successors(tid)), default=0.0)
@@ -151,7 +152,7 @@ def lower_bound(problem: Problem, lp: bool = True, lp_seconds: float | None = No
     return max(path, load, hbt, lp_value, problem.now)
 
 
-def load_bound(problem: Problem, work: float) -> float:
+def load_bound(problem: Problem, work: float, free: dict[str, float] | None = None) -> float:
     """`work` seconds shared by the agents that take part, each from when it is free.
 
     The agents that take part are unknown, but k of them cannot do better than the k
@@ -159,7 +160,7 @@ def load_bound(problem: Problem, work: float) -> float:
     with o the agents' free times in increasing order. (Counting every agent would let
     one that joins late, or never, raise the bound above the optimum.)
     """
-    offsets = sorted(free_from(problem).values())
+    offsets = sorted((free_from(problem) if free is None else free).values())
     if work <= 0 or not offsets:
         return problem.now
     best, total = float("inf"), 0.0
@@ -182,25 +183,27 @@ def head_body_tail_bound(
     of the earliest start (and symmetrically of the tail): precedence and load together.
     """
     running = {r.task for r in problem.running}
+    kinds = {a.id: a.kind for a in problem.agents}
+    able = {t.id: {a for a in t.duration if a in usable} for t in problem.open_tasks() if t.id not in running}
     best = 0.0
     for kind in (None, "human", "robot"):
-        group = {a for a in usable if kind is None or problem.kind_of(a) == kind}
+        group = {a for a in usable if kind is None or kinds[a] == kind}
         if not group:
             continue
-        members = [
-            t.id
-            for t in problem.open_tasks()
-            if t.id not in running and {a for a in t.duration if a in usable} <= group
-        ]
+        members = [t for t, who in able.items() if who <= group]
         if not members:
             continue
         for key, other in ((head, tail), (tail, head)):
             ordered = sorted(members, key=lambda t: key[t], reverse=True)
             total, least_other = 0.0, float("inf")
+            size = len(group)
             for t in ordered:  # tasks whose head (tail) is at least key[t]
                 total += work[t]
-                least_other = min(least_other, other[t])
-                best = max(best, key[t] + total / len(group) + least_other)
+                if other[t] < least_other:
+                    least_other = other[t]
+                value = key[t] + total / size + least_other
+                if value > best:
+                    best = value
     return best
 
 
