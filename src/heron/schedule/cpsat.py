@@ -702,26 +702,25 @@ class _Model:
         )
         lits = self.options[tid] = self._option_literals(tid, list(sizes))
         out = {}
+        start, unattended = self.start[tid], ms(task.unattended)
         for agent, d in sizes.items():
             lit = lits[agent]
-            extra = self._extra(tid, agent)
+            extra = self._extra(tid, agent) if self.kth else 0
             if not isinstance(extra, int):  # a known pause: the size is a variable
-                iv = m.new_optional_interval_var(
-                    self.start[tid], d + extra, self.end[tid], lit, f"i[{tid},{agent}]"
-                )
+                iv = m.new_optional_interval_var(start, d + extra, self.end[tid], lit, f"i[{tid},{agent}]")
             elif only:
-                iv = m.new_fixed_size_interval_var(self.start[tid], d, f"i[{tid},{agent}]")
+                iv = m.new_fixed_size_interval_var(start, d, f"i[{tid},{agent}]")
             else:
-                iv = m.new_optional_fixed_size_interval_var(self.start[tid], d, lit, f"i[{tid},{agent}]")
+                iv = m.new_optional_fixed_size_interval_var(start, d, lit, f"i[{tid},{agent}]")
             if not same and isinstance(extra, int):
-                m.add(self.end[tid] == self.start[tid] + d).only_enforce_if(lit)
-            self.x[tid, agent], self.dur[tid, agent], lits[agent], out[agent] = lit, d, lit, iv
+                m.add(self.end[tid] == start + d).only_enforce_if(lit)
+            self.x[tid, agent], self.dur[tid, agent], out[agent] = lit, d, iv
             if tid in running:
                 self.held[tid, agent] = ms(self.problem.released_at(tid, agent, self.problem.now)) - now
             else:
-                self.held[tid, agent] = max(0, d - ms(task.unattended))
+                self.held[tid, agent] = max(0, d - unattended)
                 if self.ready[agent] > now:  # every start is >= now anyway
-                    m.add(self.start[tid] >= self.ready[agent]).only_enforce_if(lit)
+                    m.add(start >= self.ready[agent]).only_enforce_if(lit)
         if len(lits) > 2:
             m.add_exactly_one(lits.values())
         if tid in running:
