@@ -165,3 +165,30 @@ def test_a_re_timing_wakes_the_stream_but_is_not_a_new_version(tmp_path):
         asyncio.run(run())
     finally:
         store.close()
+
+
+def test_the_results_and_instructions_in_a_state_follow_every_event(tmp_path):
+    store = EventStore(tmp_path / "r.db")
+    store.create("s", SPEC, time.time())
+    live = LiveSession("s", SPEC, time.time(), store, speed=1.0)
+
+    async def run() -> None:
+        task = live.session.remaining_for("human")[0]
+        await live.apply({"type": "task_started", "task": task})
+        before = live.state()
+        assert before["results"]["total_steps"] == 0 and before["utterances"] == []
+        live.tick(live.session.now + 500.0)  # far past the plan: re-timed and re-planned
+        late = live.state()
+        assert late["results"] == live.session.results() and late["results"]["replanning_count"] == 1
+        await live.apply({"type": "task_done"})
+        done = live.state()
+        assert done["results"]["total_steps"] == 1 and done["results"] == live.session.results()
+        await live.apply({"type": "utterance", "text": "make salad with tomato not apple"})
+        said = live.state()
+        assert [u["text"] for u in said["utterances"]] == ["make salad with tomato not apple"]
+        assert said["results"]["goal_changed"] and said["results"] == live.session.results()
+
+    try:
+        asyncio.run(run())
+    finally:
+        store.close()

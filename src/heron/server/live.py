@@ -227,6 +227,8 @@ class LiveSession:
     planned_gen: int = 0
     #: The state as JSON without `now`, made at the first read after a change (None: not yet).
     _snapshot: bytes | None = None
+    #: `_logged_state()` and the (version, event count) it was made for.
+    _logged: tuple[tuple[int, int], dict] | None = None
     _snapshot_now: float = 0.0
     #: Counts every change the page draws: `version`'s and the plan's re-timing to the clock.
     stamp: int = 0
@@ -313,10 +315,20 @@ class LiveSession:
             "questions": [q.model_dump() for q in s.questions.values()],
             "replans": [{"time": r.time, "trigger": r.trigger, "count": r.count} for r in s.replans],
             "changes": self.changes[-20:],
-            "utterances": [{"t": e.t, "text": e.text} for e in s.events if isinstance(e, Utterance)],
             "tasks": s.graph.ids(),
-            "results": s.results(),
+            **self._logged_state(),
         }
+
+    def _logged_state(self) -> dict:
+        """The parts of the state only an applied event changes (the results, the
+        instructions said): made once per version and event count, not again at each
+        re-timing to the clock (`results()` took half of a late session's state)."""
+        s = self.session
+        key = (self.version, len(s.events))
+        if self._logged is None or self._logged[0] != key:
+            utterances = [{"t": e.t, "text": e.text} for e in s.events if isinstance(e, Utterance)]
+            self._logged = (key, {"utterances": utterances, "results": s.results()})
+        return self._logged[1]
 
     def _refresh(self) -> None:
         """The state changed: its JSON is made again when it is next read (a session re-timed
