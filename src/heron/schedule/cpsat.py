@@ -253,7 +253,10 @@ class CpSatScheduler:
     ) -> tuple[float, list[Entry]]:
         """Large models: the LP bound and its assignment, guided list schedules, then the
         assignment search, each within its share of the time left and only if one list
-        schedule (`plain`: it and its seconds) fits in that share."""
+        schedule (`plain`: it and its seconds) fits in that share. In `_lns_mode` the LNS
+        takes the search's place: on the three LNS instances of the benchmark the search's
+        schedule was always longer than its start (100 x 10: 244.8 from 239.5; 100 x 5:
+        403.0 from 388.9; 50 x 5: 202.5 from 185.4) and took 0.16-0.18 s of 2 s."""
         best, one = plain
         det = self.deterministic
         began = clock.elapsed()
@@ -264,8 +267,9 @@ class CpSatScheduler:
             guided = best_greedy(problem, preference, None if det else Clock(0.15 * clock.left()))
             best = min(best, guided, key=lambda es: span_of(problem, es))
         best = self._randomized(problem, preference, time_limit, clock, (best, one))
+        lns = self._lns_mode(problem)
         seconds = None if det else clock.left() * self._search_share(problem)
-        if seconds is None or seconds >= 1.5 * one:
+        if not lns and (seconds is None or seconds >= 1.5 * one):
             from heron.schedule.search import search_assignment  # large models only (networkx)
 
             searched = search_assignment(
@@ -277,7 +281,7 @@ class CpSatScheduler:
                 lp_cost=lp_cost,
             )
             best = min(best, searched, key=lambda es: span_of(problem, es))
-        if self._lns_mode(problem):
+        if lns:
             from heron.schedule.lns import improve
 
             best = improve(problem, best, lb, clock, LNS_OWN_SHARE * clock.left(), self.seed)

@@ -2,51 +2,62 @@
 
 Each step frees a neighbourhood of the incumbent (a window of consecutive tasks by start,
 the tasks of a few agents with the last-finishing one first, or a random set) and fixes
-every other task to its incumbent agent. That restricted Problem (the other tasks made
-capable of their own agent only) is a valid Problem whose schedules are all schedules of
-the original, so a step can never return an invalid one; CP-SAT re-solves it for the
-makespan (all start times free, hinted with the incumbent, which is a solution of it) in
-a small model: one interval per fixed task instead of one per capable agent. A step that
-is no worse is kept (plateau moves); the neighbourhood grows after a step proven optimal
-and shrinks after one cut by its time limit. Random choices come from a seeded
-`numpy.random.Generator`: the same seed gives the same sequence of neighbourhoods.
+every other task to its incumbent agent. The CP-SAT model of the whole problem is built
+once (without the load cuts and the symmetry rows between identical agents, which fixed
+agents make useless or contradictory); a step fixes the other tasks' assignment literals
+by editing their domains in the model, so every schedule a step finds is a schedule of
+the original problem. CP-SAT re-solves it for the makespan (all start times free,
+hinted with the incumbent, which is a solution of it) within a deterministic limit: a
+seed and a number of steps give one schedule however loaded the machine, as long as no
+step reaches its wall cap. A step no worse is kept (plateau moves); the neighbourhood
+grows after a step proven optimal and shrinks after one cut by its limit. Random choices
+come from a seeded `numpy.random.Generator`.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
 from heron.problem import Entry, Problem
 from heron.schedule.common import Clock, sequence_travel, span_of
 
-#: A step's CP-SAT limit (s), the neighbourhood's first size as a share of the movable
-#: tasks, its bounds, and its growth/shrink factors.
-STEP_SECONDS = 0.08
+#: A step's CP-SAT deterministic limit and wall cap (s), the neighbourhood's first size
+#: as a share of the movable tasks, its least size, and its growth/shrink factors.
+STEP_DET, STEP_WALL = 0.02, 0.5
 FIRST_SHARE, MIN_SIZE = 0.2, 4
 GROW, SHRINK = 1.15, 0.8
-#: Seconds a step needs at least (build and load of the sub-model).
+#: Seconds a step needs at least (fixing the literals and CP-SAT's load of the model).
 MIN_STEP_LEFT = 0.02
 
 
 def improve(
-    problem: Problem, entries: list[Entry], lb: float, clock: Clock, seconds: float, seed: int
+    problem: Problem,
+    entries: list[Entry],
+    lb: float,
+    clock: Clock,
+    seconds: float,
+    seed: int,
+    steps: int | None = None,
 ) -> list[Entry]:
-    """The best schedule found from `entries` within `seconds` of `clock`."""
-    from heron.schedule.cpsat import ms  # cpsat imports this module on use
-
+    """The best schedule found from `entries` within `seconds` of `clock` (and within
+    `steps` steps: with those and time enough, the same seed gives the same schedule)."""
     running = {r.task for r in problem.running}
     movable = [t.id for t in problem.open_tasks() if t.id not in running and len(t.duration) > 1]
-    if len(movable) < 2:
+    stop = clock.elapsed() + seconds
+    if len(movable) < 2 or seconds < MIN_STEP_LEFT:
+        return entries
+    model = _StepModel.of(problem, lb, clock, seconds)
+    if model is None:
         return entries
     rng = np.random.default_rng(seed)
-    stop = clock.elapsed() + seconds
     best, span = entries, span_of(problem, entries)
     size = max(MIN_SIZE, round(FIRST_SHARE * len(movable)))
     step = 0
-    while stop - clock.elapsed() > MIN_STEP_LEFT and ms(span) > ms(lb):
+    while stop - clock.elapsed() > MIN_STEP_LEFT and model.above(span) and (steps is None or step < steps):
         free = neighbourhood(best, movable, min(size, len(movable)), rng, step)
-        seconds_left = min(STEP_SECONDS, stop - clock.elapsed())
-        found, proven = _step(problem, best, free, lb, seconds_left, clock, seed + step)
+        found, proven = model.step(best, free, min(STEP_WALL, stop - clock.elapsed()), seed + step)
         if found is not None and span_of(problem, found) <= span:
             best, span = found, span_of(problem, found)
         size = min(len(movable), round(size * GROW) + 1) if proven else max(MIN_SIZE, round(size * SHRINK))
@@ -82,29 +93,65 @@ def neighbourhood(
     return {str(t) for t in rng.choice(movable, size=size, replace=False)}
 
 
-def _step(
-    problem: Problem, best: list[Entry], free: set[str], lb: float, seconds: float, clock: Clock, seed: int
-) -> tuple[list[Entry] | None, bool]:
-    """CP-SAT on `problem` with every task outside `free` fixed to its agent in `best`:
-    (its schedule if it found one no longer than `best`, whether it proved it optimal)."""
-    from heron.schedule.cpsat import _Model, ms
-    from heron.schedule.ortools_cp import cp_model
+class _StepModel:
+    """The CP-SAT model of the whole problem (no load cuts, no symmetry rows: with most
+    agents fixed they only cost), re-solved per step with other domains."""
 
-    by_task = {e.task: e for e in best}
-    running = {r.task for r in problem.running}
-    tasks = [
-        t if t.id in free or t.id in running or t.id not in by_task
-        else t.replace(duration={by_task[t.id].agent: t.duration[by_task[t.id].agent]})
-        for t in problem.tasks
-    ]  # fmt: skip
-    sub = problem.replace(tasks=tasks)
-    model = _Model.build(sub, [], lb, cuts=False)
-    if model is None or model.travel_relaxed:
-        return None, False
-    model.minimise_makespan()
-    model.set_makespan_domain(model.makespan_low, ms(span_of(problem, best)))
-    model.add_hints(best, complete=True)
-    status, solver = model.run(seconds, 1, seed, clock, light=True)
-    if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
-        return None, False
-    return sequence_travel(problem, model.entries(solver)), status == cp_model.OPTIMAL
+    def __init__(self, problem: Problem, model: Any) -> None:
+        self.problem, self.model = problem, model
+        proto = model.model.proto
+        self.domains = [
+            (tid, agent, proto.variables[lit.index].domain)
+            for tid in model.task_ids
+            if tid not in model.running
+            for agent, lit in model.options[tid].items()
+        ]
+
+    @classmethod
+    def of(cls, problem: Problem, lb: float, clock: Clock, seconds: float) -> _StepModel | None:
+        """The model, or None if building it takes more than `seconds` of `clock` or the
+        LNS cannot help (travel left out of the model)."""
+        from heron.schedule.cpsat import _Model  # cpsat imports this module on use
+
+        class _Unbroken(_Model):
+            def _break_symmetry(self) -> None:
+                self.twins: list[list[str]] = []
+
+        model = _Unbroken.build(problem, [], lb, clock, clock.left() - seconds, cuts=False)
+        if model is None or model.travel_relaxed:
+            return None
+        model.minimise_makespan()
+        return cls(problem, model)
+
+    def above(self, span: float) -> bool:
+        """Whether `span` may still be improved (it is above the model's least makespan)."""
+        from heron.schedule.cpsat import ms
+
+        return bool(ms(span) > self.model.makespan_low + 1)
+
+    def step(
+        self, best: list[Entry], free: set[str], wall: float, seed: int
+    ) -> tuple[list[Entry] | None, bool]:
+        """CP-SAT with every task outside `free` on its agent in `best`: (its schedule if it
+        found one no longer than `best`, whether it proved that optimal)."""
+        from heron.schedule.cpsat import ms
+        from heron.schedule.ortools_cp import cp_model
+
+        agent_of = {e.task: e.agent for e in best}
+        for tid, agent, domain in self.domains:
+            if tid in free or tid not in agent_of:
+                domain[0], domain[1] = 0, 1
+            else:
+                domain[0] = domain[1] = int(agent == agent_of[tid])
+        m = self.model
+        m.set_makespan_domain(m.makespan_low, ms(span_of(self.problem, best)))
+        m.add_hints(best, complete=True)
+        solver = cp_model.CpSolver()
+        p = solver.parameters
+        p.linearization_level, p.cp_model_probing_level, p.symmetry_level = 0, 0, 0
+        p.num_workers, p.random_seed = 1, seed
+        p.max_deterministic_time, p.max_time_in_seconds = STEP_DET, max(0.005, wall)
+        status = solver.solve(m.model)
+        if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+            return None, False
+        return sequence_travel(self.problem, m.entries(solver)), status == cp_model.OPTIMAL
