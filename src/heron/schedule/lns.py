@@ -98,13 +98,19 @@ class _StepModel:
     agents fixed they only cost), re-solved per step with other domains."""
 
     def __init__(self, problem: Problem, model: Any) -> None:
+        from heron.schedule.ortools_cp import cp_model
+
         self.problem, self.model = problem, model
         proto = model.model.proto
+        # The assignment variables to fix: one per option of a task with three or more,
+        # the first agent's of a task with two (the other's literal is its negation); a
+        # task with one agent has a constant.
         self.domains = [
             (tid, agent, proto.variables[lit.index].domain)
             for tid in model.task_ids
-            if tid not in model.running
+            if tid not in model.running and len(model.options[tid]) > 1
             for agent, lit in model.options[tid].items()
+            if isinstance(lit, cp_model.IntVar)
         ]
 
     @classmethod
