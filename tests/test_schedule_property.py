@@ -4,10 +4,13 @@ Problems have up to 6 tasks and 2-4 agents (humans and robots), with travel, una
 resources, done and running tasks, `now` > 0 and agents available later than now.
 For every scheduler: the schedule is valid (`solve` validates), never shorter than the
 optimum, OPTIMAL only at the optimum, the lower bound never above the optimum, and
-INFEASIBLE only when no schedule exists.
+INFEASIBLE only when no schedule exists. And cpsat's OPTIMAL is the optimum of its whole
+objective (makespan, then imbalance + switches), checked against every assignment.
 """
 
 from __future__ import annotations
+
+import itertools
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -151,3 +154,71 @@ def test_the_exact_search_by_hand(data, optimum):
     assert exact_makespan(problem) == pytest.approx(optimum)
     for solver in solver_names():
         check_against_optimum(problem, solver, optimum)
+
+
+@st.composite
+def balance_problems(draw: st.DrawFn) -> Problem:
+    """Small problems where the secondary terms decide: few distinct durations (so ties in
+    the makespan and options of one size are common), one-agent tasks, a shared resource
+    and an agent available later."""
+    agents = [{"id": "h0", "kind": "human"}, {"id": "r0", "kind": "robot"}]
+    third = draw(st.sampled_from([None, "human", "robot"]))
+    if third is not None:
+        agents.append({"id": f"{third[0]}1", "kind": third})
+    ids = [a["id"] for a in agents]
+    seconds = st.sampled_from([2.0, 3.0, 4.5, 6.0])
+    tasks = []
+    for i in range(draw(st.integers(2, 5))):
+        able = draw(st.lists(st.sampled_from(ids), min_size=1, max_size=len(ids), unique=True))
+        size = draw(seconds)
+        durations = {a: size if draw(st.integers(0, 2)) else draw(seconds) for a in able}
+        task: dict = {"id": f"t{i}", "duration": durations}
+        if draw(st.integers(0, 3)) == 0:
+            task["resources"] = ["Stove"]
+        tasks.append(task)
+    n = len(tasks)
+    deps = [[f"t{i}", f"t{j}"] for j in range(n) for i in range(j) if draw(st.integers(0, 2)) == 0]
+    late = {draw(st.sampled_from(ids)): draw(st.sampled_from([0.0, 1.5, 3.0]))}
+    return Problem.model_validate({"agents": agents, "tasks": tasks, "deps": deps, "available_from": late})
+
+
+def lexicographic_optimum(problem: Problem) -> tuple[float, int]:
+    """(makespan, imbalance + switches) of the best assignment, each assignment's makespan
+    by the exact search: cpsat's objective with its default weights (1 and 1), the
+    imbalance between human and robot busy time in whole seconds."""
+    kinds = {a.id: a.kind for a in problem.agents}
+    options = [[(t.id, a, d) for a, d in t.duration.items()] for t in problem.tasks]
+    best: tuple[float, int] | None = None
+    for choice in itertools.product(*options):
+        pinned = zip(problem.tasks, choice, strict=True)
+        only = problem.replace(tasks=[t.replace(duration={a: d}) for t, (_, a, d) in pinned])
+        span = exact_makespan(only)
+        if span is None:
+            continue
+        busy = {"human": 0, "robot": 0}
+        for _, a, d in choice:
+            busy[kinds[a]] += round(d)
+        agent = {t: a for t, a, _ in choice}
+        switches = sum(agent[a] != agent[b] for a, b in problem.deps)
+        key = (round(span, 3), abs(busy["human"] - busy["robot"]) + switches)
+        best = key if best is None else min(best, key)
+    assert best is not None
+    return best
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(balance_problems())
+def test_cpsat_is_lexicographically_optimal(problem):
+    """OPTIMAL from cpsat is the optimum of its whole objective: the makespan, then
+    imbalance + switches among the schedules of that makespan (checked against every
+    assignment, each timed by the exact search)."""
+    s = solve(problem, "cpsat", time_limit=5.0)
+    span, secondary = lexicographic_optimum(problem)
+    assert s.status == "OPTIMAL" and s.makespan == pytest.approx(span, abs=TOL)
+    kinds = {a.id: a.kind for a in problem.agents}
+    busy = {"human": 0, "robot": 0}
+    for e in s.entries:
+        busy[kinds[e.agent]] += round(problem.task(e.task).duration[e.agent])
+    agent = {e.task: e.agent for e in s.entries}
+    switches = sum(agent[a] != agent[b] for a, b in problem.deps)
+    assert abs(busy["human"] - busy["robot"]) + switches == secondary
