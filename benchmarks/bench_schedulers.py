@@ -2,7 +2,8 @@
 
 Run: `.venv/bin/python benchmarks/bench_schedulers.py` (or `make bench`; needs the
 `bench` extra for PyJobShop). Prints, measured in this run: the paper's graphs (median
-time, makespan, bound, status, the MILP's time over each solver's); random DAGs up to
+wall and CPU time, makespan, bound, status, the MILP's time over each solver's, wall and
+CPU: the CPU time depends far less on how loaded the machine is); random DAGs up to
 2,000 tasks and 10 agents with HERON, greedy and PyJobShop on the same limits (wall time
 of the whole `solve()` call beside the limit, gap to the own bound, distance to the
 best known); then the travel-aware vs travel-blind comparison on the salad.
@@ -46,15 +47,17 @@ SOLVERS = {
 
 
 def run(solver: str, problem: Problem, time_limit: float, repeats: int) -> dict:
-    times, schedule = [], None
+    """Median wall and CPU seconds (every thread of this process) of `repeats` calls."""
+    times, cpu, schedule = [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         schedule = SOLVERS[solver]().solve(problem, time_limit=time_limit)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     assert schedule is not None
     if schedule.has_solution:
         check_schedule(problem, schedule)
-    return {"seconds": statistics.median(times), "schedule": schedule}
+    return {"seconds": statistics.median(times), "cpu": statistics.median(cpu), "schedule": schedule}
 
 
 def travel_comparison(console: Console) -> None:
@@ -84,24 +87,30 @@ def travel_comparison(console: Console) -> None:
 def paper_table(console: Console, repeats: int) -> None:
     """The paper's graphs: every solver, median of `repeats` runs, CP-SAT vs the MILP."""
     table = Table(title=f"The paper's graphs (1 human + 1 robot), median of {repeats} runs, limit 10 s")
-    for col in ("graph", "tasks", "solver", "time (ms)", "makespan", "bound", "status", "milp / this"):
+    cols = ("graph", "tasks", "solver", "time (ms)", "CPU (ms)", "makespan", "bound", "status")
+    for col in (*cols, "milp / this", "CPU: milp / this"):
         table.add_column(col, justify="left" if col in ("graph", "solver", "status") else "right")
     for name, problem in paper_problems().items():
         results = {s: run(s, problem, 10.0, repeats) for s in SOLVERS}
         pjs = [solve_pyjobshop(problem, 10.0) for _ in range(max(1, repeats // 2))]
-        milp = results["milp"]["seconds"]
+        milp, milp_cpu = results["milp"]["seconds"], results["milp"]["cpu"]
         for solver, r in results.items():
             s = r["schedule"]
-            ratio = f"{milp / r['seconds']:.0f}x" if solver.startswith("cpsat") else ""
+            ratios = (
+                (f"{milp / r['seconds']:.0f}x", f"{milp_cpu / r['cpu']:.0f}x")
+                if solver.startswith("cpsat")
+                else ("", "")
+            )
             table.add_row(
                 name,
                 str(len(problem.tasks)),
                 solver,
                 f"{1000 * r['seconds']:.1f}",
+                f"{1000 * r['cpu']:.1f}",
                 f"{s.makespan:.2f}",
                 f"{s.lower_bound:.2f}",
                 s.status,
-                ratio,
+                *ratios,
             )
         secs = statistics.median(p.seconds for p in pjs)
         table.add_row(
@@ -109,10 +118,12 @@ def paper_table(console: Console, repeats: int) -> None:
             str(len(problem.tasks)),
             "pyjobshop",
             f"{1000 * secs:.1f}",
+            "",
             f"{pjs[0].makespan:.2f}",
             f"{pjs[0].lower_bound:.2f}",
             pjs[0].status,
             f"{milp / secs:.0f}x",
+            "",
         )
         table.add_section()
     console.print(table)
