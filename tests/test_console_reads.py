@@ -192,3 +192,66 @@ def test_the_results_and_instructions_in_a_state_follow_every_event(tmp_path):
         asyncio.run(run())
     finally:
         store.close()
+
+
+def test_an_event_is_answered_before_fastapi_only_when_it_is_valid_json_without_a_query():
+    live = Kept(version=4)
+    seen: list[bytes] = []
+
+    async def event(_live: object, body: bytes) -> tuple[int, bytes] | None:
+        seen.append(body)
+        return None if body == b"{}" else (200, b'{"ok": 1}')
+
+    reads = FastReads(None, {"abc": live}.get, event=event)
+
+    def post(query: bytes, body: bytes, kind: bytes = b"application/json") -> tuple[list[dict], bool]:
+        sent: list[dict] = []
+        behind: list[bytes] = []
+
+        async def inner(_scope, receive, _send) -> None:
+            behind.append((await receive())["body"])  # the body reaches FastAPI whole
+
+        async def receive() -> dict:
+            return {"type": "http.request", "body": body}
+
+        async def send(message: dict) -> None:
+            sent.append(message)
+
+        reads.app = inner
+        scope = {"type": "http", "method": "POST", "path": "/api/sessions/abc/events", "query_string": query}
+        scope["headers"] = [(b"content-type", kind)]
+        asyncio.run(reads(scope, receive, send))
+        assert not behind or behind == [body]
+        return sent, bool(behind)
+
+    sent, behind = post(b"", b'{"type": "done"}')
+    assert not behind and sent[0]["status"] == 200 and sent[1]["body"] == b'{"ok": 1}'
+    assert post(b"", b"{}") == ([], True)  # the handler declined it: FastAPI answers
+    assert post(b"wait=true", b'{"type": "done"}') == ([], True)
+    assert post(b"", b'{"type": "done"}', b"text/plain") == ([], True)
+    assert seen == [b'{"type": "done"}', b"{}"]
+
+
+def test_events_answered_before_fastapi_match_the_route_s_answers(tmp_path):
+    app = create_app(str(tmp_path / "e.db"), speed=1.0, workers=0)
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        sid = c.post("/api/sessions", json=SPEC).json()["id"]
+        url = f"/api/sessions/{sid}/events"
+        first = c.get(f"/api/sessions/{sid}").json()["human"]["next"]
+        bodies = [
+            '{"type": "done"}',  # nothing started: the session's 409
+            '{"type": "started"}',  # no task: event_data's 422
+            '{"type": "dance"}',  # not an event: FastAPI's validation 422
+            '{"type": "pause", "minutes": NaN}',
+            '{"type": "started", "task": "juggle_Apple"}',
+            "not json",
+        ]
+        for body in bodies:
+            fast = c.post(url, content=body, headers={"content-type": "application/json"})
+            routed = c.post(url + "?wait=false", content=body, headers={"content-type": "application/json"})
+            assert (fast.status_code, fast.json()) == (routed.status_code, routed.json()), body
+            assert fast.status_code in (409, 422) and fast.json()["detail"], body
+        started = c.post(url, json={"type": "started", "task": first})
+        assert started.status_code == 200 and started.json()["human"]["current"] == first
+        again = c.post(url + "?wait=false", json={"type": "started", "task": first})
+        assert again.status_code == 409 and first in again.json()["detail"]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import gc
+import json
 import logging
 import os
 import sys
@@ -249,7 +250,7 @@ def create_app(
         redoc_url=None,
     )
     # inside the Guard (added after it: the last added runs first), in front of FastAPI
-    app.add_middleware(FastReads, lookup=console.sessions.get)
+    app.add_middleware(FastReads, lookup=console.sessions.get, event=_fast_event)
     app.add_middleware(
         Guard, token=token, loopback_only=host in LOOPBACK_HOSTS, max_body=int(limit("max_body_bytes"))
     )
@@ -258,6 +259,21 @@ def create_app(
     _page_routes(app)
     _session_routes(app, console)
     return app
+
+
+async def _fast_event(live: LiveSession, body: bytes) -> tuple[int, bytes] | None:
+    """`POST /api/sessions/{id}/events` of a live session, as the route answers it, for
+    `FastReads`; None when the body is not a valid event (FastAPI then answers it, with
+    its own 422)."""
+    try:
+        data = event_data(HumanEvent.model_validate(json.loads(body)))
+    except (ValueError, HTTPException):  # bad JSON, a ValidationError, a missing field
+        return None
+    try:
+        return 200, await live.apply(data)
+    except Rejected as exc:  # as FastAPI renders the route's HTTPException
+        detail = json.dumps({"detail": str(exc)}, ensure_ascii=False, separators=(",", ":"))
+        return exc.status, detail.encode()
 
 
 def _lifespan(console: Console) -> Callable[[FastAPI], AbstractAsyncContextManager[None]]:

@@ -76,7 +76,7 @@ class Guard:
         body = await _read_body(receive, self.max_body)
         if body is None:
             return await _answer(send, 413, f"the request body is over {self.max_body} bytes")
-        await self.app(scope, _replay(body, receive), send)
+        await self.app(scope, replay(body, receive), send)
 
     def _authorised(self, scope: Scope, headers: dict[bytes, bytes]) -> bool:
         path = scope.get("path", "")
@@ -114,7 +114,8 @@ async def _read_body(receive: Receive, most: int) -> bytes | None:
     return b"".join(chunks)
 
 
-def _replay(body: bytes, receive: Receive) -> Receive:
+def replay(body: bytes, receive: Receive) -> Receive:
+    """`receive`, with `body` (already read from it) handed out first, whole."""
     sent = False
 
     async def inner() -> dict:
