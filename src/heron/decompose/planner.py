@@ -25,6 +25,7 @@ from typing import Any
 
 from heron.data_tables import data_table
 from heron.decompose import fast_downward
+from heron.decompose.shared_plans import SharedPlans
 from heron.errors import HeronError
 from heron.grounding import WORK_AREA_TYPE
 from heron.scene import Scene
@@ -292,9 +293,11 @@ _CACHE: dict[str, TaskGraph] = {}
 
 
 def clear_caches() -> None:
-    """Forget every cached plan (for benchmarks that time cold planning)."""
+    """Forget every cached plan (for benchmarks that time cold planning), shared ones too."""
     _CACHE.clear()
     _PROBLEMS.clear()
+    if _SHARED is not None:
+        _SHARED.clear()
 
 
 def _state_key(conditions: tuple[Condition, ...], world: World) -> str:
@@ -339,12 +342,26 @@ def _solve(conditions: tuple[Condition, ...], world: World) -> TaskGraph:
         if key not in _PROBLEMS:
             if len(_PROBLEMS) > 512:
                 _PROBLEMS.clear()
-            _PROBLEMS[key] = _named_graph(*_run_planner(model, initial, goal, conditions))
+            graph = _SHARED.get(key) if _SHARED is not None else None
+            if graph is None:
+                graph = _named_graph(*_run_planner(model, initial, goal, conditions))
+                if _SHARED is not None:
+                    _SHARED.put(key, graph)
+            _PROBLEMS[key] = graph
         return _PROBLEMS[key]
 
 
 _PROBLEMS: dict[str, TaskGraph] = {}
 _PLANNER_LOCK = threading.Lock()
+_SHARED: SharedPlans | None = None
+
+
+def share_plans(path: str | None) -> None:
+    """Share solved problems with the other processes that name the SQLite file `path`
+    (the console's server and its workers, forked after this; `shared_plans`); None:
+    this process's own only."""
+    global _SHARED
+    _SHARED = SharedPlans(path) if path is not None else None
 
 
 def _run_planner(  # noqa: C901

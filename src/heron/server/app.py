@@ -40,7 +40,7 @@ from heron.server.live import LiveSession, Rejected, Solvers, make_session, scen
 from heron.server.reads import LONG_POLL, FastReads
 from heron.server.security import LOOPBACK_HOSTS, Guard
 from heron.server.store import EventStore
-from heron.server.workers import warm_up_planning
+from heron.server.workers import share_plans, stop_sharing_plans, warm_up_planning
 from heron.session import Session
 
 #: Seconds of real time between two re-timings of every session's plan.
@@ -284,8 +284,10 @@ def _lifespan(console: Console) -> Callable[[FastAPI], AbstractAsyncContextManag
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         switch = sys.getswitchinterval()
         sys.setswitchinterval(SWITCH_SECONDS)
+        plans = None
         if solvers is not None and planners is not None:
             await asyncio.to_thread(warm_up_planning)  # before the workers fork: they inherit it
+            plans = share_plans()  # after the warm-up, which forgets what it planned
         # Modules and warm-up live as long as the server: freeze them, so a full collection
         # does not scan them (about 150,000 objects, a 60 ms pause idle, more under load).
         gc.collect()
@@ -303,6 +305,8 @@ def _lifespan(console: Console) -> Callable[[FastAPI], AbstractAsyncContextManag
                 if pool is not None:
                     pool.close()
             console.store.close()  # what is queued reaches the disk
+            if plans is not None:
+                stop_sharing_plans(plans)
             sys.setswitchinterval(switch)
             gc.unfreeze()
 

@@ -20,7 +20,9 @@ import hashlib
 import logging
 import os
 import pickle
+import shutil
 import signal
+import tempfile
 import threading
 import time
 from collections import OrderedDict
@@ -127,6 +129,25 @@ def warm_up_planning() -> None:
     except Exception as exc:  # a warm-up must never keep the server from starting
         log.warning("the task planner could not be warmed up (%s: %s)", type(exc).__name__, exc)
     clear_caches()
+
+
+def share_plans() -> str:
+    """Start sharing solved planning problems between the server and the workers it forks
+    from now on (`heron.decompose.shared_plans`), in a new private directory; returns it."""
+    from heron.decompose import planner
+
+    folder = tempfile.mkdtemp(prefix="heron-plans-")
+    planner.share_plans(os.path.join(folder, "plans.db"))
+    return folder
+
+
+def stop_sharing_plans(folder: str) -> None:
+    """Stop sharing (if this server still is) and remove the shared file."""
+    from heron.decompose import planner
+
+    if planner._SHARED is not None and os.path.dirname(planner._SHARED.path) == folder:  # noqa: SLF001
+        planner.share_plans(None)
+    shutil.rmtree(folder, ignore_errors=True)
 
 
 def _warm() -> int:
