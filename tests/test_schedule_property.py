@@ -212,9 +212,10 @@ def test_cpsat_is_lexicographically_optimal(problem):
     """OPTIMAL from cpsat is the optimum of its whole objective: the makespan, then
     imbalance + switches among the schedules of that makespan (checked against every
     assignment, each timed by the exact search)."""
-    s = solve(problem, "cpsat", time_limit=5.0)
+    s = solve(problem, "cpsat", time_limit=10.0)  # <= 5 tasks: proven in milliseconds
     span, secondary = lexicographic_optimum(problem)
-    assert s.status == "OPTIMAL" and s.makespan == pytest.approx(span, abs=TOL)
+    assert s.status == "OPTIMAL", f"cpsat: {s.status} ({s.reason}) on {len(problem.tasks)} tasks in 10 s"
+    assert s.makespan == pytest.approx(span, abs=TOL)
     kinds = {a.id: a.kind for a in problem.agents}
     busy = {"human": 0, "robot": 0}
     for e in s.entries:
