@@ -246,7 +246,7 @@ def test_identical_agents_keep_the_optimum():
 
 
 def test_time_grid_is_the_step_of_every_time():
-    from heron.schedule.cpsat import time_grid, whole_ms
+    from heron.schedule.cpsat import time_grid
 
     p = Problem.model_validate(
         {
@@ -257,14 +257,14 @@ def test_time_grid_is_the_step_of_every_time():
             ],
         }
     )
-    assert time_grid(p) == 200  # gcd(6400, 25000, 6000) ms
-    assert time_grid(p.replace(now=0.3)) == 100
+    assert time_grid(p)[0] == 200  # gcd(6400, 25000, 6000) ms
+    assert time_grid(p.replace(now=0.3))[0] == 100
     travel = {"robot": {"between": [["P0", "P1", 0.25]]}}
-    assert time_grid(p.replace(travel=travel)) == 50
+    assert time_grid(p.replace(travel=travel))[0] == 50
     # Only with every time a whole ms is the model (in ms) the problem itself, so that the
     # capped solve may fix the makespan at the cap.
-    assert whole_ms(p) and whole_ms(p.replace(travel=travel))
-    assert not whole_ms(p.replace(now=0.0004))
+    assert time_grid(p)[1] and time_grid(p.replace(travel=travel))[1]
+    assert not time_grid(p.replace(now=0.0004))[1]
 
 
 def objective(problem: Problem, schedule) -> tuple[float, int]:

@@ -118,23 +118,14 @@ def model_times(problem: Problem) -> list[float]:
     return values
 
 
-def time_grid(problem: Problem) -> int:
-    """The largest step (ms) that every time of the model is a multiple of. A schedule
-    with every task as early as its predecessors on its agent, its resources and its
-    dependencies allow has all its times on this grid, and such a schedule is optimal
-    (the secondary terms depend only on who does what), so the optimal makespan is a
-    multiple of it."""
-    return grid_of(problem)[0]
-
-
-def whole_ms(problem: Problem) -> bool:
-    """Whether every time is a whole number of ms, so the model (in ms) is the problem
-    itself and the lower bound (in seconds) is a bound of the model's makespan too."""
-    return grid_of(problem)[1]
-
-
-def grid_of(problem: Problem) -> tuple[int, bool]:
-    """`time_grid` and `whole_ms` in one pass over the model's times."""
+def time_grid(problem: Problem) -> tuple[int, bool]:
+    """(step, whole) in one pass over the model's times. `step`: the largest step (ms)
+    that every time of the model is a multiple of. A schedule with every task as early as
+    its predecessors on its agent, its resources and its dependencies allow has all its
+    times on this grid, and such a schedule is optimal (the secondary terms depend only on
+    who does what), so the optimal makespan is a multiple of it. `whole`: every time is a
+    whole number of ms, so the model (in ms) is the problem itself and the lower bound (in
+    seconds) is a bound of the model's makespan too."""
     scaled = [t * MS for t in model_times(problem)]
     steps = [round(t) for t in scaled]
     whole = all(abs(t - r) < 1e-6 for t, r in zip(scaled, steps, strict=True))
@@ -228,7 +219,7 @@ class CpSatScheduler:
         leaves the model as it was: one grid step more on the makespan's lower bound (10 ms)
         proves nothing useful and sent CP-SAT down another path (20 x 5: 0.24 -> 0.51-0.65 s).
         Returns (the answer or None, the bound, the model to reuse, that schedule)."""
-        grid, whole = grid_of(problem)
+        grid, whole = time_grid(problem)
         cap = -(-max(math.ceil(lb * MS - 1e-6), ms(problem.now)) // grid) * grid
         model = _Model.build(problem, [], lb, clock, reserve, cuts=False)
         if model is None:
