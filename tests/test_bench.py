@@ -413,3 +413,26 @@ def test_a_report_during_a_pot_on_the_burner_includes_its_cooking():
     oracle, heron = run_trial(specs["oracle"]), run_trial(specs["heron"])
     assert oracle["success"] and oracle["replanning_count"] == 0
     assert heron["final_makespan"] >= oracle["final_makespan"] - 1e-6
+
+
+def test_a_beaten_oracle_is_a_bug_unless_its_plan_was_cut_by_the_wall_clock_guard():
+    """Under heavy load CP-SAT can miss its deterministic limit and the hang guard cuts the
+    oracle's solve (a 15 s wall solve gave 777.86 s where 726.58 s is its plan): the
+    report says so instead of calling HERON's faster run a bug, and counts such trials."""
+    from heron.report import oracle_bugs
+
+    def run(seconds: float, cut: int = 0) -> dict:
+        return {"success": True, "final_makespan": seconds, "cut_by_guard": cut}
+
+    cells = {
+        ("chicken", "1h2r", "FloorPlan24", 0, "heron"): [run(737.16), run(737.71), run(740.0)],
+        ("chicken", "1h2r", "FloorPlan24", 0, "oracle"): [run(777.86, cut=1), run(740.0), run(726.58)],
+    }
+    lines = oracle_bugs(cells, ["heron", "oracle"])
+    where = "heron beat the oracle on chicken 1h2r FloorPlan24 warm=0 trial"
+    assert lines[0].startswith(f"NOT CHECKED: {where} 0: 737.16 s < 777.86 s, but the oracle's plan was cut")
+    assert lines[0].endswith("rerun with fewer --workers")
+    assert lines[1] == f"BUG: {where} 1: 737.71 s < 740.00 s"
+    guard = "Trials with a solve cut by the wall-clock guard (may differ from run to run)"
+    assert lines[2] == f"{guard}: oracle 1"
+    assert len(lines) == 3

@@ -545,7 +545,9 @@ def _bench_report(
     est = estimation_table(cells, methods)
     bugs = oracle_bugs(cells, methods)
     parts += [grid_md, "Estimation accuracy (MAPE of duration estimates vs realised)\n\n" + est]
-    parts.append("\n".join(bugs) if bugs else "No trial beat the oracle.")
+    if not any(b.startswith(("BUG", "NOT CHECKED")) for b in bugs):
+        bugs.insert(0, "No trial beat the oracle.")
+    parts.append("\n".join(bugs))
     write_atomic(out_dir / "table1.md", t1)
     write_atomic(out_dir / "table2.md", t2)
     write_atomic(out_dir / "grid.md", grid_md + "\n" + est + "\n" + "\n".join(bugs) + "\n")

@@ -162,6 +162,7 @@ def _recipe_graph(task: str, scene: str) -> tuple[TaskGraph, Scene]:
 
 def run_trial(spec: TrialSpec, cache_path: str | None = None, priors: dict | None = None) -> dict:
     """One trial (top-level and picklable: process pools and Ray call it)."""
+    from heron.schedule.cpsat import GUARD_REASON
     from heron.simulate import simulate
 
     graph, scene = _graph(spec.task, spec.scene, spec.llm, cache_path)
@@ -179,6 +180,7 @@ def run_trial(spec: TrialSpec, cache_path: str | None = None, priors: dict | Non
     )
     res = trial.results()
     res["solve_times"] = [(r.count, r.schedule.solve_seconds) for r in trial.session.replans]
+    res["cut_by_guard"] = sum(r.schedule.reason == GUARD_REASON for r in trial.session.replans)
     res["executed"] = [
         {"task": e.task, "agent": e.agent, "start": e.start, "end": e.end}
         for e in sorted(trial.session.done.values(), key=lambda e: e.start)

@@ -128,18 +128,35 @@ def _pct(value: float | None) -> str:
 
 
 def oracle_bugs(cells: dict[tuple, list[dict]], methods: list[str]) -> list[str]:
-    """Every trial where a method beat the full-knowledge oracle: each one is a bug to report."""
+    """Every trial where a method beat the full-knowledge oracle: each one is a bug to report,
+    unless the oracle's own plan was cut short by the solver's wall-clock guard (CP-SAT got
+    too little CPU to reach its deterministic limit), which is said instead; then a line
+    counting every trial with such a cut solve, by method."""
     out = []
     for (task, team, scene, warm, m), rs in sorted(cells.items()):
         if m == "oracle" or m not in methods:
             continue
         for i in oracle_beaten(rs, cells.get((task, team, scene, warm, "oracle"), [])):
             oracle = cells[task, team, scene, warm, "oracle"][i]
-            out.append(
-                f"BUG: {m} beat the oracle on {task} {team} {scene} warm={warm} trial {i}: "
-                f"{rs[i]['final_makespan']:.2f} s < {oracle['final_makespan']:.2f} s"
-                + ("" if oracle["success"] else " (the oracle failed)")
-            )
+            where = f"on {task} {team} {scene} warm={warm} trial {i}: "
+            times = f"{rs[i]['final_makespan']:.2f} s < {oracle['final_makespan']:.2f} s"
+            if oracle.get("cut_by_guard"):
+                out.append(
+                    f"NOT CHECKED: {m} beat the oracle {where}{times}, but the oracle's plan was cut "
+                    "by the solver's wall-clock guard (a loaded machine); rerun with fewer --workers"
+                )
+                continue
+            failed = "" if oracle["success"] else " (the oracle failed)"
+            out.append(f"BUG: {m} beat the oracle {where}{times}{failed}")
+    cut = {
+        m: sum(bool(r.get("cut_by_guard")) for (*_, method), rs in cells.items() if method == m for r in rs)
+        for m in methods
+    }
+    if any(cut.values()):
+        counts = ", ".join(f"{m} {n}" for m, n in cut.items() if n)
+        out.append(
+            f"Trials with a solve cut by the wall-clock guard (may differ from run to run): {counts}"
+        )
     return out
 
 
