@@ -122,7 +122,7 @@ def test_remembered_answers_only_the_request_it_was_made_for():
 
 def test_a_decomposition_made_in_a_planner_worker_is_kept_by_the_server(tmp_path):
     planner.clear_caches()
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=0)  # at the tests' priority, as in test_console_workers (UNNICED)
     live = _live(tmp_path, "w", pool)
 
     async def run() -> None:

@@ -31,6 +31,10 @@ from heron.server.workers import Solvers
 from heron.session import GoalChange, Session
 
 SPEC = {"goal": "make a salad", "scene": "FloorPlan1"}
+#: The tests' worker runs at the tests' own priority: at the server's +15 a worker starved
+#: by the other test processes (CI runs them on every core) could see its solve cut by
+#: the wall-clock guard and return another schedule, which is not what is tested here.
+UNNICED = 0
 TEXT = "make salad with tomato not apple"
 
 
@@ -81,7 +85,7 @@ def _forget_caches() -> None:
 
 def test_a_session_built_in_a_worker_equals_one_built_here():
     _forget_caches()
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
     try:
         made = asyncio.run(make_session(SPEC, pool))
     finally:
@@ -95,7 +99,7 @@ def test_a_goal_change_worked_out_in_a_worker_applies_as_here(monkeypatch):
     here, there = _started(), _started()
     here.apply(Utterance(t=2.0, text=TEXT))  # worked out in this process: the reference
     _forget_caches()
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
     try:
         sent = there.without_history()
         change, _ = asyncio.run(pool.run(work_out_change, sent, Utterance(t=2.0, text=TEXT)))
@@ -146,7 +150,7 @@ def _live(tmp_path, planners: Solvers | None) -> LiveSession:
 
 
 def test_a_refused_instruction_changes_and_stores_nothing(tmp_path):
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
     live = _live(tmp_path, pool)
 
     async def run() -> None:
@@ -166,7 +170,7 @@ def test_a_refused_instruction_changes_and_stores_nothing(tmp_path):
 
 
 def test_a_dying_worker_is_a_503_that_stores_nothing_and_the_next_try_works(tmp_path, monkeypatch):
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
     live = _live(tmp_path, pool)
 
     async def run() -> None:
@@ -194,7 +198,7 @@ def test_a_dying_worker_is_a_503_that_stores_nothing_and_the_next_try_works(tmp_
 
 def test_a_new_session_whose_worker_dies_is_a_503(monkeypatch):
     monkeypatch.setattr(live_module, "build_session", _die)
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
     try:
         with pytest.raises(Rejected) as died:
             asyncio.run(make_session(SPEC, pool))
@@ -206,7 +210,7 @@ def test_a_new_session_whose_worker_dies_is_a_503(monkeypatch):
 def test_a_kitchen_sent_twice_is_rebuilt_once_in_the_worker_and_comes_back_as_itself():
     scene = new_session(SPEC).scene
     moved = scene.replace(name=scene.name + "-copy")
-    pool = Solvers(1)
+    pool = Solvers(1, niceness=UNNICED)
 
     async def run() -> list[tuple[int, object]]:
         return [await pool.run(_identity, s) for s in (scene, scene, moved)]
