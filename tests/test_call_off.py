@@ -1,7 +1,6 @@
 """A goal change calls off a running task the new goal does not need (Session, simulator, replay)."""
 
 import asyncio
-import time
 
 import pytest
 
@@ -131,16 +130,11 @@ def test_the_console_cancels_the_robot_executor_and_says_so(tmp_path):
     """Live: the robot is fetching the apple when the person says "salad without apple";
     the executor's run is cancelled, the page's "what changed" says so, the robot goes on
     with another task, and a restart replays to the same state."""
-    from heron.server.live import LiveSession
-    from heron.server.store import EventStore
+    from tests.live_console import reopened, salad_console
 
-    async def run() -> tuple[Holding, LiveSession, LiveSession]:
+    async def run() -> tuple[Holding, object, object]:
         robot = Holding()
-        store = EventStore(tmp_path / "c.db")
-        spec = {"goal": "make a salad", "scene": "FloorPlan1"}
-        created = time.time()
-        store.create("s1", spec, created)
-        live = LiveSession("s1", spec, created, store, speed=1000.0, executor=robot)
+        live = salad_console(tmp_path, speed=1000.0, executor=robot)
         live.start_robot()
         for _ in range(200):
             if robot.calls:
@@ -154,7 +148,7 @@ def test_the_console_cancels_the_robot_executor_and_says_so(tmp_path):
             await asyncio.sleep(0.01)
         live._robot_task.cancel()  # noqa: SLF001 (stop the robot loop the test started)
         await asyncio.sleep(0.05)
-        rebuilt = LiveSession("s1", spec, created, store, speed=1000.0, executor=robot)
+        rebuilt = reopened(live, speed=1000.0, executor=robot)
         return robot, live, rebuilt
 
     robot, live, rebuilt = asyncio.run(run())
@@ -169,15 +163,11 @@ def test_the_console_cancels_the_robot_executor_and_says_so(tmp_path):
 def test_the_console_tells_the_person_to_stop_and_refuses_a_late_done(tmp_path):
     """The person is fetching the apple when they say "salad without apple": the page says
     they can stop, and a "done" for it afterwards is refused with the reason."""
-    from heron.server.live import LiveSession, Rejected
-    from heron.server.store import EventStore
+    from heron.server.live import Rejected
+    from tests.live_console import salad_console
 
-    async def run() -> tuple[LiveSession, Rejected]:
-        store = EventStore(tmp_path / "c.db")
-        spec = {"goal": "make a salad", "scene": "FloorPlan1"}
-        created = time.time()
-        store.create("s1", spec, created)
-        live = LiveSession("s1", spec, created, store, speed=1.0)
+    async def run() -> tuple[object, Rejected]:
+        live = salad_console(tmp_path, speed=1.0)
         await live.apply({"type": "task_started", "task": "pickup_Apple"})
         await live.apply({"type": "utterance", "text": "salad without apple"})
         with pytest.raises(Rejected) as refused:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import math
 import sys
-import time
 
 import pytest
 
@@ -130,32 +129,17 @@ def test_simulator_hands_robot_tasks_to_the_executor_and_recovers_from_a_failure
 
 
 def test_console_session_runs_with_an_executor_that_fails_once(tmp_path):
-    from heron.server.live import LiveSession
-    from heron.server.store import EventStore
+    from tests.live_console import reopened, salad_console, work_as_the_person
 
     async def run() -> dict:
         robot = FailFirst("PutObject failed: receptacle full")
-        store = EventStore(tmp_path / "c.db")
-        spec = {"goal": "make a salad", "scene": "FloorPlan1"}
-        created = time.time()
-        store.create("s1", spec, created)
-        live = LiveSession("s1", spec, created, store, speed=1000.0, executor=robot)
+        live = salad_console(tmp_path, speed=1000.0, executor=robot)
         live.start_robot()
-        for _ in range(400):
-            st = live.state()
-            if st["finished"]:
-                break
-            h = st["human"]
-            if h["current"]:
-                await live.apply({"type": "task_done"})
-            elif h["next"] and live.session.preds_done(h["next"]):
-                await live.apply({"type": "task_started", "task": h["next"]})
-            else:
-                await asyncio.sleep(0.02)
+        await work_as_the_person(live, 400)
         live._robot_task.cancel()  # noqa: SLF001 (stop the robot loop the test started)
-        rebuilt = LiveSession("s1", spec, created, store, speed=1000.0, executor=robot)  # a restart replays
+        rebuilt = reopened(live, speed=1000.0, executor=robot)  # a restart replays
         assert rebuilt.session.results() == live.session.results()
-        return {"state": live.state(), "calls": robot.calls, "events": store.events("s1")}
+        return {"state": live.state(), "calls": robot.calls, "events": live.store.events("s1")}
 
     out = asyncio.run(run())
     st, calls = out["state"], out["calls"]
@@ -267,9 +251,6 @@ def test_a_task_ai2thor_refuses_for_everyone_stops_the_trial_with_its_message():
 
 
 def test_console_robot_runs_on_the_ai2thor_fake_with_an_injected_failure(tmp_path):
-    from heron.server.live import LiveSession
-    from heron.server.store import EventStore
-
     flaky = Flaky(_fake(), "PickupObject", "Hand is blocked")
     # The person's steps come from the console and are not acted out on the controller: the
     # drawer holding the knife, which the person opens first, is open there from the start,
@@ -278,24 +259,12 @@ def test_console_robot_runs_on_the_ai2thor_fake_with_an_injected_failure(tmp_pat
     flaky.inner.objects["Drawer|-01.56|+00.84|-00.20"]["isOpen"] = True
     thor = _thor(flaky)
 
+    from tests.live_console import salad_console, work_as_the_person
+
     async def run() -> dict:
-        store = EventStore(tmp_path / "t.db")
-        spec = {"goal": "make a salad", "scene": "FloorPlan1"}
-        created = time.time()
-        store.create("s1", spec, created)
-        live = LiveSession("s1", spec, created, store, speed=1000.0, executor=thor)
+        live = salad_console(tmp_path, speed=1000.0, executor=thor)
         live.start_robot()
-        for _ in range(600):
-            st = live.state()
-            if st["finished"]:
-                break
-            h = st["human"]
-            if h["current"]:
-                await live.apply({"type": "task_done"})
-            elif h["next"] and live.session.preds_done(h["next"]):
-                await live.apply({"type": "task_started", "task": h["next"]})
-            else:
-                await asyncio.sleep(0.02)
+        await work_as_the_person(live, 600)
         live._robot_task.cancel()  # noqa: SLF001 (stop the robot loop the test started)
         return live.state()
 
