@@ -54,12 +54,20 @@ def test_without_call_off_the_pickup_runs_to_its_end(salad):
     assert "pickup_Apple" in s.graph.ids()
 
 
-def test_a_running_task_the_new_goal_needs_is_kept(salad):
+def test_a_running_task_the_new_goal_needs_is_kept(salad, monkeypatch):
+    """The tomato of a salad with tomato: kept, and without a second run of the task
+    planner (the costly part of a goal change's answer in the console)."""
+    from heron.decompose import planner
+
     graph, scene = salad
     s = Session(scene=scene, team=default_team(), graph=graph, config=SessionConfig(time_limit=0.5))
     assert s.start("pickup_Tomato", "robot", 1.0)
+    runs = []
+    real = planner.plan_goal
+    monkeypatch.setattr(planner, "plan_goal", lambda *a, **k: runs.append(1) or real(*a, **k))
     s.utterance("salad without apple", 4.0)
     assert s.called_off == [] and s.running["robot"].task == "pickup_Tomato"
+    assert len(runs) == 2  # the instruction decomposed, then merged with the state: no third
 
 
 def test_a_called_off_step_leaves_the_world_as_before(salad):

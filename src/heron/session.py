@@ -852,14 +852,19 @@ class Session:
         goal, planned from the world as if it had not started, neither does it again nor
         takes more steps than with it finished: the apple being fetched for a salad that
         is now without apple. Tried one by one, in agent order, each with those already
-        called off.
+        called off. A step on something the new goal asks for (the tomato of a salad with
+        tomato) is kept without planning again: the task planner is the costly part.
         """
         from heron.decompose.planner import plan_goal
 
         assert new.goal is not None
+        asked = [c for c in new.goal.conditions if not c.relation.startswith("not_")]
+        wanted = {name for c in asked for name in (c.obj, c.target)}
         off: list[str] = []
         for _, ex in sorted(self.running.items()):
             step = self.graph.get(ex.task)
+            if step.obj in wanted:
+                continue
             world = self.world_after_running(but=frozenset([*off, ex.task]))
             alt = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
             if len(alt.tasks) <= len(remaining.tasks) and all(t.base_id != step.base_id for t in alt.tasks):
