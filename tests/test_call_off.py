@@ -47,6 +47,21 @@ def test_the_apple_being_fetched_is_called_off_and_the_robot_is_free(salad):
     assert s.results()["called_off"] == [["robot", "pickup_Apple", 2.0, 6.0]]
 
 
+def test_the_task_planner_runs_only_where_the_plan_needs_it(salad, monkeypatch):
+    """Decomposing and merging plan once each; the person's drawer (the knife is in it)
+    is planned without it once, found needed and kept; the apple's pickup, whose object
+    the plan never touches, is called off without planning again."""
+    from heron.decompose import planner
+
+    runs = []
+    real = planner.plan_goal
+    monkeypatch.setattr(planner, "plan_goal", lambda *a, **k: runs.append(1) or real(*a, **k))
+    graph, scene = salad
+    s, _ = _fetching_apple(graph, scene)
+    assert [e.task for e in s.called_off] == ["pickup_Apple"] and s.running["human"].task == "open_Drawer"
+    assert len(runs) == 3
+
+
 def test_without_call_off_the_pickup_runs_to_its_end(salad):
     graph, scene = salad
     s, _ = _fetching_apple(graph, scene, call_off_unneeded=False)

@@ -853,7 +853,9 @@ class Session:
         takes more steps than with it finished: the apple being fetched for a salad that
         is now without apple. Tried one by one, in agent order, each with those already
         called off. A step on something the new goal asks for (the tomato of a salad with
-        tomato) is kept without planning again: the task planner is the costly part.
+        tomato) is kept without planning again: the task planner is the costly part. A step
+        whose object the plan never touches (the apple's pickup) is called off without
+        planning again when the plan still runs and reaches the goal without the step.
         """
         from heron.decompose.planner import plan_goal
 
@@ -866,6 +868,10 @@ class Session:
             if step.obj in wanted:
                 continue
             world = self.world_after_running(but=frozenset([*off, ex.task]))
+            untouched = all(step.obj not in t.objects() for t in remaining.tasks)
+            if untouched and _reaches(remaining, world):
+                off.append(ex.task)
+                continue
             alt = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
             if len(alt.tasks) <= len(remaining.tasks) and all(t.base_id != step.base_id for t in alt.tasks):
                 off.append(ex.task)
@@ -1168,6 +1174,17 @@ class Session:
     def _log(self, event: Event) -> None:
         """Record an event at the session's clock."""
         self.events.append(event.model_copy(update={"t": self.now}))
+
+
+def _reaches(graph: TaskGraph, world: World) -> bool:
+    """Whether `graph` runs in `world` (left as it is) and meets its goal's conditions."""
+    from heron.decompose.planner import PlanningError, verify
+
+    try:
+        verify(graph, world.copy(), graph.goal.conditions if graph.goal else ())
+    except PlanningError:
+        return False
+    return True
 
 
 #: Answers of deterministic solvers (those with reproducible settings) to problems this
