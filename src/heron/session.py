@@ -76,6 +76,9 @@ from heron.schedule.stability import Churn, plan_churn
 from heron.tasks import SubTask, TaskGraph
 from heron.world import StepFailed, World, primitive_count
 
+#: Why a goal change calls a running task off (the log's record, the trace, the console).
+CALLED_OFF_WHY = "the new goal does not need it"
+
 Trigger = Literal["initial", "performance", "pause", "resume", "goal_change", "step", "decline"]
 
 
@@ -668,7 +671,7 @@ class Session:
             self.location[ex.agent] = start
         ex.end = self.now
         self.called_off.append(ex)
-        self._log(CalledOff(task=task, agent=ex.agent, reason="the new goal does not need it"))
+        self._log(CalledOff(task=task, agent=ex.agent, reason=CALLED_OFF_WHY))
 
     def work_out(self, event: Utterance | Answered) -> GoalChange:
         """What `event` (an instruction, or an answer that drops part of the goal) changes,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from heron.events import Event, Pause, Progress, Utterance
-from heron.session import Executed, Replan, Session
+from heron.session import CALLED_OFF_WHY, Executed, Replan, Session
 
 BAR = "=" * 45
 RESULT_KEYS = ("success", "final_makespan", "replanning_count", "transport_rate", "balance", "total_steps")
@@ -23,7 +23,7 @@ def format_trace(session: Session, goal: str) -> str:
             out += ["", *_interrupt(rp, _cause(session.events, rp.time))]
             if rp.trigger == "goal_change":
                 out += [
-                    f">>> {e.agent} stops {e.task}: the new goal does not need it."
+                    f">>> {e.agent} stops {e.task}: {CALLED_OFF_WHY}."
                     for e in session.called_off
                     if abs((e.end or 0.0) - rp.time) < 1e-9
                 ]

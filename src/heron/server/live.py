@@ -53,7 +53,7 @@ from heron.server.scenes import console_scene
 from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
 from heron.server.workers import Solvers
-from heron.session import GoalChange, Session, SessionConfig
+from heron.session import CALLED_OFF_WHY, GoalChange, Session, SessionConfig
 from heron.tasks import TaskGraph
 
 log = logging.getLogger(__name__)
@@ -516,7 +516,7 @@ class LiveSession:
         last_done = max((e.end or 0.0 for e in s.done.values() if e.agent == h), default=-1.0)
         if off and (off[-1].end or 0.0) >= last_done:
             why = f"{off[-1].task} was called off at {clock_text(off[-1].end or 0.0)}"
-            raise Rejected(409, f"{why}: the new goal does not need it")
+            raise Rejected(409, f"{why}: {CALLED_OFF_WHY}")
 
     def _check_start(self, task: str, h: str) -> None:
         s = self.session
@@ -665,10 +665,9 @@ class LiveSession:
         run = self._executing.get(agent)
         if run is not None:
             run.cancel()
-        who = "you" if agent == self.human() else f"the {agent}"
-        line = f"{who} can stop {task}" if who == "you" else f"{who} stopped {task}"
-        lines = [f"{line}: the new goal does not need it"]
+        line = f"you can stop {task}" if agent == self.human() else f"the {agent} stopped {task}"
         count = len(self.session.replans) - 1
+        lines = [f"{line}: {CALLED_OFF_WHY}"]
         self.changes.append({"t": self.session.now, "count": count, "trigger": "goal_change", "lines": lines})
 
     # ------------------------------------------------------------ the robot
