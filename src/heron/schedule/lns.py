@@ -152,12 +152,8 @@ class _StepModel:
         m = self.model
         m.set_makespan_domain(m.makespan_low, ms(span_of(self.problem, best)))
         m.add_hints(best, complete=True)
-        solver = cp_model.CpSolver()
-        p = solver.parameters
-        p.linearization_level, p.cp_model_probing_level, p.symmetry_level = 0, 0, 0
-        p.num_workers, p.random_seed = 1, seed
-        p.max_deterministic_time, p.max_time_in_seconds = STEP_DET, max(0.005, wall)
-        status = solver.solve(m.model)
+        # the model's own light, deterministic run: STEP_DET of CP-SAT's time, `wall` at most
+        status, solver = m.run(STEP_DET, 1, seed, Clock(wall), light=True, deterministic=True)
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
             return None, False
         return sequence_travel(self.problem, m.entries(solver)), status == cp_model.OPTIMAL
