@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections import Counter
 from pathlib import Path
 from statistics import mean
 
@@ -148,12 +149,9 @@ def oracle_bugs(cells: dict[tuple, list[dict]], methods: list[str]) -> list[str]
                 continue
             failed = "" if oracle["success"] else " (the oracle failed)"
             out.append(f"BUG: {m} beat the oracle {where}{times}{failed}")
-    cut = {
-        m: sum(bool(r.get("cut_by_guard")) for (*_, method), rs in cells.items() if method == m for r in rs)
-        for m in methods
-    }
-    if any(cut.values()):
-        counts = ", ".join(f"{m} {n}" for m, n in cut.items() if n)
+    cut = Counter(key[-1] for key, rs in cells.items() for r in rs if r.get("cut_by_guard"))
+    if cut:
+        counts = ", ".join(f"{m} {cut[m]}" for m in methods if cut[m])
         out.append(
             f"Trials with a solve cut by the wall-clock guard (may differ from run to run): {counts}"
         )

@@ -364,6 +364,11 @@ def share_plans(path: str | None) -> None:
     _SHARED = SharedPlans(path) if path is not None else None
 
 
+def shared_plans_path() -> str | None:
+    """The file this process shares solved problems through (`share_plans`), if any."""
+    return _SHARED.path if _SHARED is not None else None
+
+
 def _run_planner(  # noqa: C901
     model: _Model, initial: set[str], goal: list[tuple[str, bool]], conditions: tuple[Condition, ...]
 ) -> tuple[list[str], list[tuple[int, int]]]:

@@ -145,7 +145,8 @@ def stop_sharing_plans(folder: str) -> None:
     """Stop sharing (if this server still is) and remove the shared file."""
     from heron.decompose import planner
 
-    if planner._SHARED is not None and os.path.dirname(planner._SHARED.path) == folder:  # noqa: SLF001
+    path = planner.shared_plans_path()
+    if path is not None and os.path.dirname(path) == folder:
         planner.share_plans(None)
     shutil.rmtree(folder, ignore_errors=True)
 
