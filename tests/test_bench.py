@@ -63,6 +63,7 @@ def test_paired_wins_and_interval_by_hand():
     p = paired(ours, theirs)
     # wins: faster twice, succeeded where they failed once; both succeed twice, diffs -1 and -3.
     assert (p["wins"], p["n"], p["both"]) == (3, 4, 2)
+    assert (p["ties"], p["losses"]) == (0, 1)  # the last: they succeed where we fail
     assert p["diff"] == pytest.approx(-2.0)
     half = 12.7062 * math.sqrt(2) / math.sqrt(2)  # t(0.975, 1) x sd / sqrt(n), sd of (-1, -3) = sqrt(2)
     assert p["lo"] == pytest.approx(-2.0 - half, abs=1e-3) and p["hi"] == pytest.approx(-2.0 + half, abs=1e-3)
@@ -70,6 +71,22 @@ def test_paired_wins_and_interval_by_hand():
     rec = {"estimates": [("h", 1, 8.0, 8.0, 10.0), ("h", 2, 5.0, 6.0, 5.0), ("h", 3, 4.0, 9.0, 10.0)]}
     assert mape([rec], after=0) == pytest.approx((0.2 + 0.0 + 0.6) / 3)
     assert mape([rec], after=2) == pytest.approx(0.1)  # only the third task, at its start estimate
+
+
+def test_below_by_the_means_and_paired():
+    """A baseline that succeeds only in short trials has the lower mean TI though it is slower on
+    every trial both succeed in: `below` says so in its two forms."""
+    from heron.metrics import below, paired
+
+    ours = [_r(True, 1, 1, 1, ti) for ti in (70.0, 72.0, 110.0, 112.0)]
+    theirs = [_r(ok, 1, 1, 1, ti) for ok, ti in ((True, 80.0), (True, 82.0), (False, 90.0), (False, 95.0))]
+    # means: ours (70 + 72 + 110 + 112) / 4 = 91 against theirs (80 + 82) / 2 = 81; paired: -10 and -10.
+    assert below(ours, theirs) == (False, True)
+    assert below(theirs, ours) == (True, False)  # its SR (0.5) is below ours (1.0)
+    failing = [_r(False, 1, 1, 1, 50.0)] * 4
+    assert below(ours, failing) == (True, True) and below(failing, ours) == (False, False)
+    same = paired(ours, [_r(True, 1, 1, 1, 70.0), *ours[1:3], failing[0]])
+    assert (same["wins"], same["ties"], same["losses"]) == (1, 3, 0)
 
 
 def test_balance_and_steps_as_the_paper_counts_them():
@@ -159,7 +176,7 @@ def test_killed_bench_resumes_without_redoing_trials(tmp_path):
         "--methods",
         "heron,llamar",
         "--trials",
-        "3",
+        "8",
         "--backend",
         "serial",
         "--time-limit",
@@ -185,12 +202,12 @@ def test_killed_bench_resumes_without_redoing_trials(tmp_path):
     proc.wait(timeout=30)
     with sqlite3.connect(db, timeout=30) as con:
         kept = {tuple(r) for r in con.execute("SELECT task, method, trial, result FROM trials")}
-    assert 2 <= len(kept) < 6
+    assert 2 <= len(kept) < 16  # 8 trials x 2 methods: killed before the end, even on a loaded machine
     done = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     with sqlite3.connect(db, timeout=30) as con:
         after = {tuple(r) for r in con.execute("SELECT task, method, trial, result FROM trials")}
-    assert kept <= after and len(after) == 6  # nothing finished was redone or lost
+    assert kept <= after and len(after) == 16  # nothing finished was redone or lost
     fresh = tmp_path / "fresh"
     clean = subprocess.run([*args[:-1], str(fresh)], capture_output=True, text=True, timeout=300)
     assert clean.returncode == 0

@@ -25,6 +25,9 @@ from statistics import mean, stdev
 
 from scipy.stats import t as student_t
 
+#: Two TIs closer than this are a tie (seconds).
+TIE_SECONDS = 1e-6
+
 
 def summarize(results: list[dict]) -> dict:
     """Averages of one (task, method) cell of Table 1."""
@@ -75,18 +78,23 @@ def paired(ours: list[dict], theirs: list[dict]) -> dict:
     """Trial-by-trial (same seed) comparison: wins, and the mean TI difference with a 95 % CI.
 
     A trial counts as our win when we succeed and they fail, or both succeed and our TI
-    is lower. The difference is over trials where both succeed (Student's t interval).
+    is lower; a tie when both fail or both succeed with the same TI (within 1e-6 s); a
+    loss otherwise. The difference is over trials where both succeed (Student's t interval).
     """
     n = min(len(ours), len(theirs))
-    wins = 0
+    wins = ties = 0
     diffs = []
     for a, b in zip(ours[:n], theirs[:n], strict=True):
         if a["success"] and b["success"]:
-            diffs.append(a["final_makespan"] - b["final_makespan"])
-            wins += a["final_makespan"] < b["final_makespan"] - 1e-9
+            d = a["final_makespan"] - b["final_makespan"]
+            diffs.append(d)
+            wins += d < -TIE_SECONDS
+            ties += abs(d) <= TIE_SECONDS
         else:
             wins += a["success"] and not b["success"]
-    out = {"n": n, "wins": wins, "both": len(diffs), "diff": None, "lo": None, "hi": None}
+            ties += not a["success"] and not b["success"]
+    out = {"n": n, "wins": wins, "ties": ties, "losses": n - wins - ties, "both": len(diffs)}
+    out.update(diff=None, lo=None, hi=None)
     if diffs:
         d = mean(diffs)
         half = (
@@ -96,6 +104,22 @@ def paired(ours: list[dict], theirs: list[dict]) -> dict:
         )
         out.update(diff=d, lo=d - half, hi=d + half)
     return out
+
+
+def below(ours: list[dict], theirs: list[dict]) -> tuple[bool, bool]:
+    """Is our TI below theirs: (by the means, each over its own successful trials, as the
+    paper's TI; paired, over the trials where both succeed, with our SR no lower)?
+
+    The two differ when a method succeeds only in some trials: its mean TI is then over
+    those alone (e.g. only the shorter goal-change trials), which the paired form corrects.
+    A method with no successful trial is beaten by one with any, in both forms.
+    """
+    a, b = summarize(ours)["TI"], summarize(theirs)["TI"]
+    if b is None or a is None:
+        return a is not None, a is not None
+    p = paired(ours, theirs)
+    sr = summarize(ours)["SR"] >= summarize(theirs)["SR"]
+    return a < b, sr and (p["diff"] is not None and p["diff"] < 0)
 
 
 def oracle_beaten(ours: list[dict], oracle: list[dict], tol: float = 1e-6) -> list[int]:

@@ -10,7 +10,7 @@ from statistics import mean
 
 from heron.data_tables import data_table
 from heron.io import atomic_target, write_atomic
-from heron.metrics import fmt, oracle_beaten, summarize
+from heron.metrics import below, fmt, oracle_beaten, summarize
 from heron.metrics import paired as paired_stats
 
 #: The paper's Table 4: MILP solve time, mean (max), per task and re-plan count k.
@@ -86,20 +86,40 @@ def _diff(p: dict) -> str:
 
 
 def grid_table(cells: dict[tuple, list[dict]], methods: list[str], warm: int = 0) -> str:
-    """One row per (task, team, kitchen): mean TI of each method, HERON vs LLaMAR-like and the oracle."""
+    """One row per (task, team, kitchen): mean TI of each method, HERON vs LLaMAR-like trial by
+    trial (wins / ties / losses), the baselines HERON's TI is not below (by the means and
+    paired, `metrics.below`), HERON vs the oracle; then a line counting the cells."""
     keys = sorted({k[:3] for k in cells if k[3] == warm})
+    baselines = [m for m in methods if m not in ("heron", "oracle")]
     head = ["task", "team", "kitchen", *(f"{m} TI" for m in methods)]
-    head += ["HERON wins vs llamar", "HERON - llamar [95 % CI]", "HERON / oracle", "oracle beaten"]
+    head += ["HERON vs llamar: wins / ties / losses", "HERON - llamar [95 % CI]"]
+    head += ["not below (means)", "not below (paired)", "HERON / oracle", "oracle beaten"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    count = Counter[str]()
     for task, team, scene in keys:
         of = {m: cells.get((task, team, scene, warm, m), []) for m in {*methods, "heron", "llamar", "oracle"}}
         row = [task, team, scene, *(fmt(summarize(of[m])["TI"]) for m in methods)]
         ours = of["heron"]
         p = paired_stats(ours, of["llamar"])
+        verdicts = {m: below(ours, of[m]) for m in baselines if of[m]}
+        missed = [[m for m, v in verdicts.items() if not v[i]] for i in (0, 1)]
+        count.update(kind for kind, names in zip(("means", "paired"), missed, strict=True) if not names)
+        count["wins"] += p["wins"]
+        count["trials"] += p["n"]
         ratio = _oracle_ratio(ours, of["oracle"])
         beaten = oracle_beaten(ours, of["oracle"]) if of["oracle"] else []
-        row += [f"{p['wins']}/{p['n']}", _diff(p), fmt(ratio, 4), str(len(beaten))]
+        row += [f"{p['wins']} / {p['ties']} / {p['losses']}", _diff(p)]
+        row += [", ".join(names) or "-" for names in missed]
+        row += [fmt(ratio, 4), str(len(beaten))]
         lines.append("| " + " | ".join(row) + " |")
+    if keys and baselines:
+        lines += [
+            "",
+            f"HERON's TI below every baseline's in {count['means']} of {len(keys)} cells by the means "
+            f"(each method over its own successful trials, as the paper's TI) and in {count['paired']} "
+            "paired (over the trials both succeed, HERON's SR no lower); "
+            f"wins against llamar {count['wins']} of {count['trials']} trials.",
+        ]
     return "\n".join(lines) + "\n"
 
 
