@@ -49,8 +49,9 @@ def test_the_apple_being_fetched_is_called_off_and_the_robot_is_free(salad):
 
 def test_the_task_planner_runs_only_where_the_plan_needs_it(salad, monkeypatch):
     """Decomposing and merging plan once each; the person's drawer (the knife is in it)
-    is planned without it once, found needed and kept; the apple's pickup, whose object
-    the plan never touches, is called off without planning again."""
+    is kept without planning again, since no plan reaches the knife without opening a
+    drawer (`needs_step`); the apple's pickup, whose object the plan never touches, is
+    called off without planning again."""
     from heron.decompose import planner
 
     runs = []
@@ -59,7 +60,20 @@ def test_the_task_planner_runs_only_where_the_plan_needs_it(salad, monkeypatch):
     graph, scene = salad
     s, _ = _fetching_apple(graph, scene)
     assert [e.task for e in s.called_off] == ["pickup_Apple"] and s.running["human"].task == "open_Drawer"
-    assert len(runs) == 3
+    assert len(runs) == 2
+
+
+def test_the_drawer_kept_without_planning_is_what_planning_would_keep(salad, monkeypatch):
+    """With the proof switched off the drawer is planned without, found needed and kept:
+    the same session as with it (the same tasks called off, the same graph)."""
+    from heron.decompose import planner
+
+    graph, scene = salad
+    proved, _ = _fetching_apple(graph, scene)
+    monkeypatch.setattr(planner, "needs_step", lambda *_a: False)
+    planned, _ = _fetching_apple(graph, scene)
+    assert [e.task for e in planned.called_off] == [e.task for e in proved.called_off] == ["pickup_Apple"]
+    assert planned.graph == proved.graph and planned.running["human"].task == "open_Drawer"
 
 
 def test_without_call_off_the_pickup_runs_to_its_end(salad):

@@ -99,3 +99,60 @@ def test_a_store_reconnects_in_a_new_process(tmp_path):
     store.put("k", graph)
     store._pid = os.getpid() + 1  # noqa: SLF001  (as after a fork: the old connection is not reused)
     assert store.get("k") == graph and store._pid == os.getpid()  # noqa: SLF001
+
+
+def _claim_as(store: SharedPlans, key: str, pid: int) -> None:
+    """Mark `key` as being solved by process `pid` (as another worker would)."""
+    store._conn().execute("INSERT INTO claims VALUES (?, ?)", (key, pid))  # noqa: SLF001
+
+
+def test_a_problem_another_live_process_is_solving_is_waited_for(tmp_path):
+    """The parent process (alive) holds the claim and puts the plan a moment later: the
+    claim here answers with that plan (no solve here), and the claim is gone."""
+    import threading
+
+    path = str(tmp_path / "p.db")
+    store, other = SharedPlans(path), SharedPlans(path)
+    graph = _plan()
+    _claim_as(store, "k", os.getppid())
+    threading.Timer(0.2, other.put, ("k", graph)).start()
+    assert store.claim("k") == graph
+    assert store._conn().execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0  # noqa: SLF001
+
+
+def test_a_claim_of_a_process_that_is_gone_is_taken_over(tmp_path):
+    import subprocess
+    import sys
+
+    store = SharedPlans(str(tmp_path / "p.db"))
+    said = [sys.executable, "-c", "import os; print(os.getpid())"]
+    gone = subprocess.run(said, capture_output=True, text=True, check=True)
+    _claim_as(store, "k", int(gone.stdout))
+    assert store.claim("k") is None  # solve it here
+    row = store._conn().execute("SELECT pid FROM claims WHERE key = 'k'").fetchone()  # noqa: SLF001
+    assert row == (os.getpid(),)
+
+
+def test_a_claim_is_let_go_when_the_planner_fails(shared, monkeypatch):
+    """A solve that raises leaves no claim behind (a waiter then solves it itself)."""
+
+    def broken(*_args: object) -> None:
+        raise RuntimeError("planner broke")
+
+    monkeypatch.setattr(planner, "_run_planner", broken)
+    with pytest.raises(RuntimeError, match="planner broke"):
+        _plan()
+    assert shared._conn().execute("SELECT COUNT(*) FROM claims").fetchone()[0] == 0  # noqa: SLF001
+
+
+def test_the_planner_waits_for_a_problem_claimed_elsewhere_instead_of_solving_it(shared, monkeypatch):
+    import threading
+
+    here = _plan()
+    (key,) = shared._conn().execute("SELECT key FROM plans").fetchone()  # noqa: SLF001
+    shared._conn().execute("DELETE FROM plans")  # noqa: SLF001  (as if not solved yet)
+    _forget_here()
+    _claim_as(shared, key, os.getppid())
+    threading.Timer(0.2, SharedPlans(shared.path).put, (key, here)).start()
+    monkeypatch.setattr(planner, "_run_planner", _no_planner)
+    assert _plan() == here

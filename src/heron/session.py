@@ -858,9 +858,12 @@ class Session:
         called off. A step on something the new goal asks for (the tomato of a salad with
         tomato) is kept without planning again: the task planner is the costly part. A step
         whose object the plan never touches (the apple's pickup) is called off without
-        planning again when the plan still runs and reaches the goal without the step.
+        planning again when the plan still runs and reaches the goal without the step. A
+        step every plan from there would do again (opening the drawer the knife is in:
+        `needs_step`) is kept without planning again when it and then the plan reach the
+        goal (so planning without it would have found a plan, with that step in it).
         """
-        from heron.decompose.planner import plan_goal
+        from heron.decompose.planner import needs_step, plan_goal
 
         assert new.goal is not None
         asked = [c for c in new.goal.conditions if not c.relation.startswith("not_")]
@@ -874,6 +877,8 @@ class Session:
             untouched = all(step.obj not in t.objects() for t in remaining.tasks)
             if untouched and _reaches(remaining, world):
                 off.append(ex.task)
+                continue
+            if needs_step(new.goal, world, step.base_id) and _reaches(remaining, _redone(world, step)):
                 continue
             alt = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
             if len(alt.tasks) <= len(remaining.tasks) and all(t.base_id != step.base_id for t in alt.tasks):
@@ -1179,10 +1184,23 @@ class Session:
         self.events.append(event.model_copy(update={"t": self.now}))
 
 
-def _reaches(graph: TaskGraph, world: World) -> bool:
-    """Whether `graph` runs in `world` (left as it is) and meets its goal's conditions."""
+def _redone(world: World, step: SubTask) -> World | None:
+    """`world` after `step` done again from it, or None when it cannot be."""
+    after = world.copy()
+    try:
+        after.check(step)
+    except StepFailed:
+        return None
+    after.finish(step)
+    return after
+
+
+def _reaches(graph: TaskGraph, world: World | None) -> bool:
+    """Whether `graph` runs in `world` (left as it is; None: no world) and meets its goal's conditions."""
     from heron.decompose.planner import PlanningError, verify
 
+    if world is None:
+        return False
     try:
         verify(graph, world.copy(), graph.goal.conditions if graph.goal else ())
     except PlanningError:

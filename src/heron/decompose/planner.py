@@ -296,6 +296,7 @@ def clear_caches() -> None:
     """Forget every cached plan (for benchmarks that time cold planning), shared ones too."""
     _CACHE.clear()
     _PROBLEMS.clear()
+    _NEEDED.clear()
     if _SHARED is not None:
         _SHARED.clear()
 
@@ -342,9 +343,13 @@ def _solve(conditions: tuple[Condition, ...], world: World) -> TaskGraph:
         if key not in _PROBLEMS:
             if len(_PROBLEMS) > 512:
                 _PROBLEMS.clear()
-            graph = _SHARED.get(key) if _SHARED is not None else None
+            graph = _SHARED.claim(key) if _SHARED is not None else None
             if graph is None:
-                graph = _named_graph(*_run_planner(model, initial, goal, conditions))
+                try:
+                    graph = _named_graph(*_run_planner(model, initial, goal, conditions))
+                finally:
+                    if _SHARED is not None and graph is None:
+                        _SHARED.release(key)  # a waiter solves it itself (and gets this error)
                 if _SHARED is not None:
                     _SHARED.put(key, graph)
             _PROBLEMS[key] = graph
@@ -661,6 +666,51 @@ def plan_goal(
         )
     verify(graph, state, conditions)
     return graph.replace(goal=goal.replace(conditions=conditions))
+
+
+def needs_step(goal: GoalSpec, world: World, task: str) -> bool:
+    """Whether every plan `plan_goal` could give for `goal` from `world` has a `task` step
+    (an `open_Drawer`, whatever its repeat number). True only when proved: without any
+    `task` action the goal is out of reach even in the delete relaxation of the grounded
+    problem (a fact value once reached stays reachable), which over-approximates what any
+    plan can reach. False when not proved. A fixpoint over a few dozen actions, against
+    a planner run (tens of milliseconds and a process) to find the same."""
+    conditions = (*goal.conditions, *leave_as_found(goal.conditions, world))
+    key = (_state_key(conditions, world), task)
+    if key not in _NEEDED:
+        if len(_NEEDED) > 512:
+            _NEEDED.clear()
+        _NEEDED[key] = _needs(conditions, world, task)
+    return _NEEDED[key]
+
+
+_NEEDED: dict[tuple[str, str], bool] = {}
+
+
+def _needs(conditions: tuple[Condition, ...], world: World, task: str) -> bool:
+    """`needs_step` for these conditions (the goal's and `leave_as_found`'s)."""
+    model = relevant(conditions, world)
+    _ground(model)
+    try:
+        wanted = _goal_facts(model, conditions)
+    except PlanningError:
+        return False  # `plan_goal` says why
+    initial = _initial(model)
+    names = {f for f, _ in wanted} | {f for _t, pre, _e in model.actions.values() for f, _ in pre}
+    for _t, _p, effects in model.actions.values():
+        names |= {n for cond, f, _ in effects for n in (f, *dict(cond))}
+    reached = {(f, f in initial) for f in names}
+    actions = [(pre, effects) for t, pre, effects in model.actions.values() if t != task]
+    grew = True
+    while grew:
+        grew = False
+        for pre, effects in actions:
+            if all(p in reached for p in pre):
+                for cond, f, value in effects:
+                    if (f, value) not in reached and all(c in reached for c in cond):
+                        reached.add((f, value))
+                        grew = True
+    return not all(w in reached for w in wanted)
 
 
 def _check_scene(goal: GoalSpec, scene: Scene) -> None:
