@@ -35,7 +35,7 @@ log = logging.getLogger(__name__)
 #: Longest wait for a problem another live process claimed before solving it here too.
 WAIT_SECONDS = 30.0
 #: How often a waiter looks for the plan (a planner run takes tens of milliseconds).
-POLL_SECONDS = 0.002
+POLL_SECONDS = 0.005
 
 
 class SharedPlans:
