@@ -207,6 +207,27 @@ def test_a_task_after_two_running_tasks_waits_for_the_later(solver):
     check(p, 25.0, solver, solver in EXACT)
 
 
+@pytest.mark.parametrize("solver", solver_names())
+def test_a_task_may_start_at_now_beside_a_running_task_left_to_run_on_its_own(solver):
+    # The human's running "stew" has 4 s left, all of them unattended: the human is free
+    # now and does "chop" (3 s) at once, 0-3; "serve" waits for both: 4-5. The validator
+    # took the agent's tasks by start, then by id, and so put "chop" (also at 0) before
+    # the running task and refused every scheduler's answer.
+    p = Problem.model_validate(
+        {
+            "agents": [{"id": "human", "kind": "human"}],
+            "tasks": [
+                {"id": "stew", "duration": {"human": 6}, "unattended": 4},
+                {"id": "chop", "duration": {"human": 3}},
+                {"id": "serve", "duration": {"human": 1}},
+            ],
+            "deps": [["stew", "serve"], ["chop", "serve"]],
+            "running": [{"task": "stew", "agent": "human", "remaining": 4}],
+        }
+    )
+    check(p, 5.0, solver, solver in EXACT)
+
+
 @pytest.mark.parametrize("solver", ["cpsat", "greedy"])
 def test_more_travel_tasks_than_a_circuit_takes(solver):
     # 130 one-second robot tasks, alternating between P0 (reached from the start at once)

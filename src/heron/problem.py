@@ -389,10 +389,13 @@ def schedule_violations(problem: Problem, schedule: Schedule) -> list[str]:
                 f"{b} starts at {entries[b].start:.3f} s"
             )
     released = {r.task for r in problem.running if r.released}  # processes hold no agent
+    running = {r.task for r in problem.running}
     for agent, seq in schedule.by_agent().items():
-        out += _sequence_rules(
-            problem, agent, [e for e in seq if e.task in entries and e.task not in released]
-        )
+        mine = [e for e in seq if e.task in entries and e.task not in released]
+        # the running task first: a task may start at `now` on its agent when what is
+        # left of the running one runs on its own (the order by start alone put it second)
+        mine.sort(key=lambda e: e.task not in running)
+        out += _sequence_rules(problem, agent, mine)
     out += _resource_rules(problem, entries)
     if entries:
         latest = max(e.end for e in entries.values())
