@@ -62,6 +62,11 @@ CLIMB_TASKS_PER_AGENT = 8
 #: 2 s: 237.3 -> 219.5-219.7, 100 x 5 369.7 -> 358.7, 50 x 5 182.9 -> 175.7 (2 cores,
 #: load 2.8-3.6, 2026; with 0.25 and 0.6: 222.4-226.6, 358.5, 177.6).
 LNS_RANDOM_SHARE, LNS_OWN_SHARE = 0.1, 0.85
+#: Where the longest path times every schedule (no travel, no resources: heron.schedule.tabu),
+#: the critical-path tabu search first gets this share of what is left, the LNS then
+#: LNS_OWN_SHARE of the rest (100 x 10 at 2 s, three seeds, load 3.5-4: 215.1 without,
+#: 208.9 with 0.5, 213.9 with 0.75, 213.4 with 0.95, 2026).
+TABU_SHARE = 0.5
 GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
 MOVES_PER_TASK_SECOND = 20_000
@@ -273,8 +278,11 @@ class CpSatScheduler:
             )
             best = min(best, searched, key=lambda es: span_of(problem, es))
         if lns:
+            from heron.schedule import tabu
             from heron.schedule.lns import improve
 
+            if tabu.applies(problem):
+                best = tabu.improve(problem, best, lb, clock, TABU_SHARE * clock.left(), self.seed)
             best = improve(problem, best, lb, clock, LNS_OWN_SHARE * clock.left(), self.seed)
         return lb, best
 
