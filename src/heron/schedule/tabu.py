@@ -30,7 +30,7 @@ from heron.schedule.common import Clock
 
 #: Tabu tenure: a task moved off an agent stays off it for U[TENURE_LOW, TENURE_HIGH)
 #: iterations. After STALL iterations without a new best the search goes back to the best.
-TENURE_LOW, TENURE_HIGH = 4, 12
+TENURE_LOW, TENURE_HIGH = 12, 25
 STALL = 300
 EPS = 1e-9
 
@@ -94,6 +94,10 @@ class _State:
     def __init__(self, inst: _Instance, agent: list[int], seq: list[list[int]]) -> None:
         self.inst, self.agent, self.seq = inst, agent, seq
         n = len(inst.ids)
+        # per task, on its agent: the duration, the agent's busy time and its ready time
+        self.dur = [inst.dur[u][k] for u, k in enumerate(agent)]
+        self.occ = [inst.occ[u][k] for u, k in enumerate(agent)]
+        self.ready = [inst.ready[k] for k in agent]
         self.mpred, self.msucc = [-1] * n, [-1] * n
         for s in seq:
             for a, b in itertools.pairwise(s):
@@ -124,7 +128,8 @@ class _State:
 
     def _forward(self, skip: int) -> tuple[list[float], list[float], list[float]]:
         """Heads, ends and free times of every task with `skip` taken out (-1: none)."""
-        inst, agent, mpred = self.inst, self.agent, self.mpred
+        inst, mpred, ready, preds, fixed = self.inst, self.mpred, self.ready, self.inst.preds, self.inst.fixed
+        dur, occ, now = self.dur, self.occ, inst.now
         if skip < 0:
             n = len(inst.ids)
             start, end, free = [0.0] * n, [0.0] * n, [0.0] * n
@@ -132,41 +137,49 @@ class _State:
         else:  # the tasks before `skip` in the order keep their times
             start, end, free = list(self.start), list(self.end), list(self.free)
             later, around = self.order[self.pos[skip] + 1 :], mpred[skip]
+            end[skip] = -math.inf  # no successor waits for it
         for u in later:
-            k = agent[u]
-            if inst.fixed[u]:
-                at = inst.now
+            if fixed[u]:
+                at = now
             else:
                 m = mpred[u]
-                if m == skip and m >= 0:
+                if m == skip:
                     m = around
-                at = inst.ready[k] if m < 0 else max(inst.ready[k], free[m])
-                for p in inst.preds[u]:
-                    if p != skip and end[p] > at:
+                at = ready[u]
+                if m >= 0 and free[m] > at:
+                    at = free[m]
+                for p in preds[u]:
+                    if end[p] > at:
                         at = end[p]
             start[u] = at
-            end[u] = at + inst.dur[u][k]
-            free[u] = at + inst.occ[u][k]
+            end[u] = at + dur[u]
+            free[u] = at + occ[u]
         return start, end, free
 
     def _backward(self, skip: int) -> list[float]:
         """Per task: from its start to the end of the longest path after it (`skip` out)."""
-        inst, agent, msucc = self.inst, self.agent, self.msucc
+        inst, msucc, succs, on_agent, dur, occ = (
+            self.inst,
+            self.msucc,
+            self.inst.succs,
+            self.inst.on_agent,
+            self.dur,
+            self.occ,
+        )
         if skip < 0:
             tail, earlier, around = [0.0] * len(inst.ids), self.order[::-1], -1
         else:  # the tasks after `skip` in the order keep their tails
             tail, earlier, around = list(self.tail), self.order[: self.pos[skip]][::-1], msucc[skip]
+            tail[skip] = -math.inf  # no predecessor continues through it
         for u in earlier:
-            k = agent[u]
-            d = inst.dur[u][k]
-            best = d
+            d = best = dur[u]
             m = msucc[u]
-            if m == skip and m >= 0:
+            if m == skip:
                 m = around
-            if m >= 0 and inst.on_agent[u]:
-                best = max(best, inst.occ[u][k] + tail[m])
-            for w in inst.succs[u]:
-                if w != skip and d + tail[w] > best:
+            if m >= 0 and on_agent[u] and occ[u] + tail[m] > best:
+                best = occ[u] + tail[m]
+            for w in succs[u]:
+                if d + tail[w] > best:
                     best = d + tail[w]
             tail[u] = best
         return tail
@@ -181,33 +194,39 @@ class _State:
         ]
 
     def moves(self, v: int) -> list[tuple[float, float, int, int]]:
-        """Every place for `v`: (makespan after the move, or an upper bound on it; the
-        longest path through v there; agent; position in that agent's order without v)."""
+        """The best new place for `v` on each capable agent (tabu is per task and agent):
+        (makespan after the move, or an upper bound on it; the longest path through v
+        there; agent; position in that agent's order without v)."""
         inst = self.inst
         _, end, free = self._forward(v)
         tail = self._backward(v)
-        rest = max([inst.now, *(e for u, e in enumerate(end) if u != v)])
+        end[v] = inst.now
+        rest = max(end)  # the longest path that avoids v
         before = self._marked(v, backward=True)
         after = self._marked(v, backward=False)
         dag_head = max([inst.now, *(end[p] for p in inst.preds[v])])
         dag_tail = max([0.0, *(tail[w] for w in inst.succs[v])])
+        own = self.agent[v]
         out: list[tuple[float, float, int, int]] = []
         for k, d in inst.dur[v].items():
-            s = [u for u in self.seq[k] if u != v]
-            lo = 1 if s and inst.fixed[s[0]] else 0
-            hi = len(s)
-            for i, u in enumerate(s):
-                if before[u]:
-                    lo = i + 1
-                elif after[u]:
-                    hi = i
-                    break
-            a = inst.occ[v][k]
+            s = self.seq[k]
+            here = s.index(v) if k == own else -1
+            if here >= 0:
+                s = s[:here] + s[here + 1 :]
+            lo, hi = _window(s, before, after, inst.fixed)
+            a, ready, alone = inst.occ[v][k], inst.ready[k], d + dag_tail
+            best, at = math.inf, -1
             for i in range(lo, hi + 1):
-                head = max(dag_head, inst.ready[k] if i == 0 else max(inst.ready[k], free[s[i - 1]]))
-                through = max(d + dag_tail, a + tail[s[i]] if i < len(s) else d)
-                length = head + through
-                out.append((max(length, rest), length, k, i))
+                if i == here:
+                    continue
+                head = ready if i == 0 or free[s[i - 1]] < ready else free[s[i - 1]]
+                if dag_head > head:
+                    head = dag_head
+                through = alone if i == len(s) or a + tail[s[i]] < alone else a + tail[s[i]]
+                if head + through < best:
+                    best, at = head + through, i
+            if at >= 0:
+                out.append((best if best > rest else rest, best, k, at))
         return out
 
     def _marked(self, v: int, backward: bool) -> list[bool]:
@@ -247,6 +266,18 @@ class _State:
             Entry(task=tid, agent=agents[self.agent[u]], start=round(start[u], 3), end=round(end[u], 3))
             for u, tid in enumerate(inst.ids)
         ]
+
+
+def _window(s: list[int], before: list[bool], after: list[bool], fixed: list[bool]) -> tuple[int, int]:
+    """The positions in the order `s` where a task may go: after every task that reaches
+    it (`before`) and a running one, before every task it reaches (`after`)."""
+    lo = 1 if s and fixed[s[0]] else 0
+    for i, u in enumerate(s):
+        if before[u]:
+            lo = i + 1
+        elif after[u]:
+            return lo, i
+    return lo, len(s)
 
 
 def _state_of(inst: _Instance, entries: list[Entry]) -> _State:
@@ -308,9 +339,8 @@ def _best_move(
     tabu or gives a makespan below `best`; ties by the path through the task, then at random."""
     chosen: tuple[float, float, float, int, int, int] | None = None
     for v in state.critical():
-        here = state.agent[v], state.seq[state.agent[v]].index(v)
         for span, length, k, i in state.moves(v):
-            if (k, i) == here or (tabu.get((v, k), -1) >= it and span >= best - EPS):
+            if tabu.get((v, k), -1) >= it and span >= best - EPS:
                 continue
             key = (span, length, float(rng.random()), v, k, i)
             if chosen is None or key < chosen:
