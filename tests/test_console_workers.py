@@ -222,3 +222,37 @@ def test_a_kitchen_sent_twice_is_rebuilt_once_in_the_worker_and_comes_back_as_it
     assert first == second, "the same kitchen was rebuilt for the second call"
     assert third != first and moved_back == moved
     assert back is scene  # this process knew its bytes: no copy is made
+
+
+def _estimator_in_worker(estimator) -> tuple[bool, bool, dict, str | None]:
+    """(Its tables are the worker's own parsed bundled ones, an estimate is remembered,
+    its tables, its work area.)"""
+    from heron.data_tables import data_table
+
+    made = new_session(SPEC)
+    first = estimator.estimate(made.graph, made.scene, made.team)
+    again = estimator.estimate(made.graph, made.scene, made.team)
+    bundled = estimator.tables is data_table("physics.yaml")
+    return bundled, first is again, estimator.tables, estimator.work_area
+
+
+def test_a_physics_estimator_reaches_a_worker_with_its_tables_and_remembers_there():
+    """With the bundled tables it arrives holding the worker's own parsed ones (so its
+    estimates are remembered there); with tables of its own it keeps them."""
+    from heron.data_tables import data_table
+    from heron.estimate.physics import PhysicsEstimator
+
+    tables = {**data_table("physics.yaml"), "note": "a copy of its own"}
+    counter = new_session(SPEC).scene.of_type("CounterTop")[0].id
+    pool = Solvers(1, niceness=UNNICED)
+
+    async def run() -> list[tuple[bool, bool, dict, str | None]]:
+        estimators = (PhysicsEstimator(work_area=counter), PhysicsEstimator(tables=tables))
+        return [await pool.run(_estimator_in_worker, e) for e in estimators]
+
+    try:
+        (shared, remembered, _, area), (own, own_remembered, kept, _) = asyncio.run(run())
+    finally:
+        pool.close()
+    assert shared and remembered and area == counter
+    assert not own and not own_remembered and kept == tables

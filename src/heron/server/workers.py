@@ -9,7 +9,9 @@ estimates) would never hit. Instead a kitchen is pickled once per process and se
 those bytes with a digest of them (`_reduce_scene`); the other side rebuilds it only the
 first time it sees the digest and hands out the same object after that (`_shared_scene`).
 The bytes are those of the kitchen itself, so a digest always stands for the same
-content. Snapshots use plain pickle and are unaffected.
+content. A physics estimator with the bundled tables crosses as its work area only
+(`_reduce_estimator`), so the worker's estimator has its own parsed tables and its
+remembered estimates hit. Snapshots use plain pickle and are unaffected.
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.reduction import ForkingPickler
 from typing import Any, TypeVar
 
+from heron.data_tables import data_table
+from heron.estimate.physics import PhysicsEstimator
 from heron.problem import Problem, Schedule
 from heron.scene import Scene
 from heron.session import SessionConfig, solve_for
@@ -88,6 +92,20 @@ def _shared_scene(digest: str, blob: bytes) -> Scene:
 
 
 ForkingPickler.register(Scene, _reduce_scene)
+
+
+def _reduce_estimator(estimator: PhysicsEstimator) -> tuple[Callable[..., PhysicsEstimator], tuple]:
+    """How a physics estimator crosses to a worker: with the bundled tables, by name only.
+
+    Its estimates are remembered only while its tables are the process's own parsed
+    `physics.yaml` (the same object); a pickled copy of them never was, so every goal
+    change a worker worked out estimated its plan again (half of the work on a cache hit)."""
+    if estimator.tables is data_table("physics.yaml"):
+        return PhysicsEstimator, (estimator.work_area,)
+    return PhysicsEstimator, (estimator.work_area, estimator.tables)
+
+
+ForkingPickler.register(PhysicsEstimator, _reduce_estimator)
 
 
 def _worker_init(parent: int, niceness: int) -> None:
