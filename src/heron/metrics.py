@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from statistics import mean, stdev
+from typing import Any
 
 from scipy.stats import t as student_t
 
@@ -93,7 +94,7 @@ def paired(ours: list[dict], theirs: list[dict]) -> dict:
         else:
             wins += a["success"] and not b["success"]
             ties += not a["success"] and not b["success"]
-    out = {"n": n, "wins": wins, "ties": ties, "losses": n - wins - ties, "both": len(diffs)}
+    out: dict[str, Any] = {"n": n, "wins": wins, "ties": ties, "losses": n - wins - ties, "both": len(diffs)}
     out.update(diff=None, lo=None, hi=None)
     if diffs:
         d = mean(diffs)

@@ -143,7 +143,8 @@ def _model(
     cmax = h.addVariable(lb=0.0, ub=2 * big_m, name="Cmax")
     for task in tasks:
         lits = [(a, x[task.id, a]) for a in ready if (task.id, a) in x]
-        h.addConstr(sum(v for _, v in lits) == 1)
+        assigned: Any = sum(v for _, v in lits)  # a highspy expression (sum() types it int | Any)
+        h.addConstr(assigned == 1)
         h.addConstr(c[task.id] - s[task.id] - sum(dur[task.id, a] * v for a, v in lits) == 0)
         h.addConstr(cmax - c[task.id] >= 0)
         if task.id in running:
