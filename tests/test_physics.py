@@ -125,3 +125,25 @@ def test_travel_table_is_filled_for_every_agent(fp1):
     human = {(a, b): t for a, b, t in est.problem.travel["human"].between}
     robot = {(a, b): t for a, b, t in est.problem.travel["robot"].between}
     assert all(robot[k] > human[k] for k in human)
+
+
+@pytest.mark.parametrize(
+    ("goal", "task", "seconds"),
+    [
+        ("make toast", "toggle_on_Toaster", 120.0),  # the toaster toasts the bread in it
+        ("make coffee", "toggle_on_CoffeeMachine", 45.0),  # the machine brews into the mug
+        ("boil an egg", "Heat_Pot_by_StoveBurner", 540.0),  # not the plain pot of water's 120 s
+        ("fry an egg", "Heat_Pan_by_StoveBurner", 180.0),  # not the paper's grilled vegetables' 600 s
+    ],
+)
+def test_an_appliance_process_takes_its_cooking_time_and_its_successors_wait(goal, task, seconds):
+    """The rows of data/cooking_times.yaml for these dishes; the person is free meanwhile."""
+    from heron.api import plan
+
+    result = plan(goal, "FloorPlan1", time_limit=5.0)
+    process = result.problem.task(task)
+    assert process.unattended == seconds
+    entry = next(e for e in result.schedule.entries if e.task == task)
+    after = [e for e in result.schedule.entries if (task, e.task) in set(result.problem.deps)]
+    assert entry.end >= entry.start + seconds and all(e.start >= entry.end for e in after)
+    assert bool(after) == task.startswith("toggle_on")  # switched off (and the toast taken) after

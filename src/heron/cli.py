@@ -120,8 +120,9 @@ StandinsOpt = Annotated[
 GanttOpt = Annotated[Path | None, typer.Option("--gantt", help="write a Gantt chart (PNG/SVG/PDF)")]
 
 
-def schedule_lines(schedule: Schedule, now: float = 0.0) -> list[str]:
-    """The schedule in the layout of the paper's logs."""
+def schedule_lines(schedule: Schedule, now: float = 0.0, problem: Problem | None = None) -> list[str]:
+    """The schedule in the layout of the paper's logs; with `problem`, a task whose process
+    runs on its own (cooking, toasting) says when its agent is free again."""
     if not schedule.has_solution:
         return [f"[Optimizer] No schedule (Status: {schedule.status}): {printable(schedule.reason)}"]
     lines = [
@@ -136,7 +137,11 @@ def schedule_lines(schedule: Schedule, now: float = 0.0) -> list[str]:
     )
     for e in sorted(schedule.entries, key=lambda e: (e.start, e.agent, e.task)):
         travel = f"  (travel {e.travel:.2f}s)" if e.travel > 0 else ""
-        lines.append(f"- {printable(e.task)} | {printable(e.agent)} | {e.start:.2f} → {e.end:.2f}{travel}")
+        found = problem.find_task(e.task) if problem is not None else None
+        alone = found.unattended if found is not None else 0.0
+        free = f"  (free at {e.end - alone:.2f}s; it runs on its own)" if alone > 0 else ""
+        span = f"{e.start:.2f} → {e.end:.2f}"
+        lines.append(f"- {printable(e.task)} | {printable(e.agent)} | {span}{travel}{free}")
     return lines
 
 
@@ -145,7 +150,7 @@ def _print_schedule(schedule: Schedule, problem: Problem, as_json: bool, extra: 
         payload = {**(extra or {}), "schedule": schedule.to_dict()} if extra else schedule.to_dict()
         out.print_json(json.dumps(payload))
         return
-    _print_lines(schedule_lines(schedule, problem.now))
+    _print_lines(schedule_lines(schedule, problem.now, problem))
 
 
 def _print_lines(lines: list[str]) -> None:

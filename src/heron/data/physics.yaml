@@ -5,14 +5,15 @@
 #   at: obj     - the task's object where it lies now (its original place, unless fetched)
 #   at: start   - the task's start location; at: end - its end location
 #   carry       - move from the start location to the end location (navigation)
-#   cook        - wait for the physical process (cooking_times below)
+#   cook        - wait for the physical process (cooking_times.yaml; an appliance
+#                 switched on with nothing timed to process takes no time)
 verbs:
   pickup:     [{phase: grasp, at: start}, {phase: carry}, {phase: release, at: end}]
   put_in:     [{phase: grasp, at: start}, {phase: carry}, {phase: release, at: end}]
   put_on:     [{phase: grasp, at: start}, {phase: carry}, {phase: release, at: end}]
   open:       [{phase: operate, at: start}]
   close:      [{phase: operate, at: start}]
-  toggle_on:  [{phase: press, at: start}]
+  toggle_on:  [{phase: press, at: start}, {phase: cook}]
   toggle_off: [{phase: press, at: start}]
   slice:      [{phase: cut, at: start}]
   heat:       [{phase: press, at: start}, {phase: cook}, {phase: press, at: start}]

@@ -35,9 +35,11 @@ _RESOURCE_VERBS = {"heat", "boil", "slice"}
 
 
 def cooking_seconds(task: SubTask, contents: frozenset[str] = frozenset()) -> tuple[float, str]:
-    """Process time of a Heat/Boil task from the data table, with the row's note.
+    """Process time of a Heat/Boil task, or of the appliance a toggle_on switches on, from
+    the data table, with the row's note.
 
-    `contents`: what was put in the heated object before (a pot with chicken stews long).
+    `contents`: what was put in the heated object (or the appliance) before (a pot with
+    chicken stews long; a toaster toasts the bread in it).
     """
     for row in data_table("cooking_times.yaml"):
         if row["verb"] != task.verb:
@@ -128,7 +130,8 @@ class PhysicsEstimator:
                     durations[agent.id] = round(note.seconds, 3)
             resources = self._resources(task, g)
             location: str | tuple[str, str] = g.start if g.start == g.end else (g.start, g.end)
-            cook = cooking_seconds(task, contents)[0] if task.verb in ("heat", "boil") and durations else 0.0
+            cooks = any(step["phase"] == "cook" for step in self.tables["verbs"][task.verb])
+            cook = cooking_seconds(task, contents)[0] if cooks and durations else 0.0
             tasks.append(
                 ProblemTask(
                     id=task.id, duration=durations, location=location, resources=resources, unattended=cook
@@ -194,7 +197,8 @@ class PhysicsEstimator:
                 continue
             if phase == "cook":
                 seconds, why = cooking_seconds(task, contents)
-                parts.append((f"cooking ({why})", seconds))
+                if seconds > 0 or task.verb in ("heat", "boil"):
+                    parts.append((f"cooking ({why})", seconds))
                 continue
             at = g.start if step["at"] == "start" else g.end
             # Grasping a thing where it lies is done on the thing, not on the receptacle holding it.
