@@ -64,8 +64,8 @@ CLIMB_TASKS_PER_AGENT = 8
 LNS_RANDOM_SHARE, LNS_OWN_SHARE = 0.1, 0.85
 #: Where the longest path times every schedule (no travel, no resources: heron.schedule.tabu),
 #: the critical-path tabu search first gets this share of what is left, the LNS then
-#: LNS_OWN_SHARE of the rest (100 x 10 at 2 s, three seeds, load 3.5-4: 215.1 without,
-#: 208.9 with 0.5, 213.9 with 0.75, 213.4 with 0.95, 2026).
+#: LNS_OWN_SHARE of the rest (100 x 10 at 2 s, mean of three seeds, load 3.3-3.9: 215.1
+#: without; 209.7 with 0.3, 205.2 with 0.5, 206.5 with 0.7, 207.8 with 0.9, 2026).
 TABU_SHARE = 0.5
 GREEDY_RUNS_PER_TASK_SECOND = 20_000
 #: Dispatch evaluations per second times tasks (2 cores, 2026: about 30 000).
@@ -252,7 +252,9 @@ class CpSatScheduler:
         schedule (`plain`: it and its seconds) fits in that share. In `_lns_mode` the LNS
         takes the search's place: on the three LNS instances of the benchmark the search's
         schedule was always longer than its start (100 x 10: 244.8 from 239.5; 100 x 5:
-        403.0 from 388.9; 50 x 5: 202.5 from 185.4) and took 0.16-0.18 s of 2 s."""
+        403.0 from 388.9; 50 x 5: 202.5 from 185.4) and took 0.16-0.18 s of 2 s; where the
+        longest path times every schedule (`tabu.applies`), the critical-path tabu search
+        goes first (TABU_SHARE)."""
         best, one = plain
         det = self.deterministic
         began = clock.elapsed()
