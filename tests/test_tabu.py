@@ -104,6 +104,34 @@ def test_an_unattended_part_frees_the_agent_but_not_the_successor_by_hand():
     assert (found["boil"].start, found["chop"].start, found["serve"].start) == (0.0, 2.0, 10.0)
 
 
+def test_instant_tasks_at_one_time_keep_their_dependency_order():
+    # "z" and "a" take no time and "z" comes before "a": both on the human at 0, read back
+    # in the order of their ids they would form a cycle with the dependency.
+    problem = Problem.model_validate(
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "z", "duration": {"h": 0, "r": 0}},
+                {"id": "a", "duration": {"h": 0, "r": 0}},
+                {"id": "b", "duration": {"h": 3, "r": 4}},
+                {"id": "c", "duration": {"h": 3, "r": 5}},
+            ],
+            "deps": [["z", "a"], ["a", "b"]],
+        }
+    )
+    start = [
+        Entry(task="z", agent="h", start=0, end=0),
+        Entry(task="a", agent="h", start=0, end=0),
+        Entry(task="b", agent="h", start=0, end=3),
+        Entry(task="c", agent="h", start=3, end=6),
+    ]
+    # (the validator orders an agent's tasks at one time by id, so it is not asked here)
+    found = {e.task: e for e in tabu.improve(problem, start, 0.0, None, None, 0, 50)}
+    assert found["z"].end <= found["a"].start and found["a"].end <= found["b"].start
+    assert {found["b"].agent, found["c"].agent} == {"h", "r"}
+    assert span_of(problem, list(found.values())) == 4.0  # b on the robot, c on the human
+
+
 def test_the_same_seed_gives_the_same_schedule():
     agents = ["h1", "h2", "r1", "r2"]
     problem = Problem.model_validate(

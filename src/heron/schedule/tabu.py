@@ -54,6 +54,7 @@ class _Instance:
     succs: list[list[int]]
     fixed: list[bool]  # running: at `now` on its agent, never moved
     on_agent: list[bool]  # False: a released running task (it holds no agent)
+    rank: list[int]  # place in a topological order of the dependencies
     now: float
 
     @classmethod
@@ -84,7 +85,10 @@ class _Instance:
             succs[index[a]].append(index[b])
         fixed = [tid in running for tid in ids]
         on_agent = [tid not in running or not running[tid].released for tid in ids]
-        return cls(ids, agents, ready, dur, occ, preds, succs, fixed, on_agent, problem.now)
+        rank = [0] * len(ids)
+        for i, tid in enumerate(problem.open_dag().topological_order()):
+            rank[index[tid]] = i
+        return cls(ids, agents, ready, dur, occ, preds, succs, fixed, on_agent, rank, problem.now)
 
 
 class _State:
@@ -281,12 +285,14 @@ def _window(s: list[int], before: list[bool], after: list[bool], fixed: list[boo
 
 
 def _state_of(inst: _Instance, entries: list[Entry]) -> _State:
-    """The assignment and orders of `entries` (running tasks first on their agents)."""
+    """The assignment and orders of `entries` (running tasks first on their agents; tasks
+    at one time, such as a chain of instant ones, in the order of their dependencies)."""
     index = {t: i for i, t in enumerate(inst.ids)}
     slot = {a: k for k, a in enumerate(inst.agents)}
     agent = [0] * len(inst.ids)
     seq: list[list[int]] = [[] for _ in inst.agents]
-    for e in sorted(entries, key=lambda e: (not inst.fixed[index[e.task]], e.start, e.end, e.task)):
+    fixed, rank = inst.fixed, inst.rank
+    for e in sorted(entries, key=lambda e: (not fixed[index[e.task]], e.start, e.end, rank[index[e.task]])):
         u = index[e.task]
         agent[u] = slot[e.agent]
         if inst.on_agent[u]:
