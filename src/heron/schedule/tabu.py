@@ -226,6 +226,8 @@ class _State:
                 head = ready if i == 0 or free[s[i - 1]] < ready else free[s[i - 1]]
                 if dag_head > head:
                     head = dag_head
+                if head + alone >= best:  # heads only grow along the order
+                    break
                 through = alone if i == len(s) or a + tail[s[i]] < alone else a + tail[s[i]]
                 if head + through < best:
                     best, at = head + through, i
