@@ -222,6 +222,48 @@ def test_goal_changes_modify_the_current_goal(utterance, expected):
     assert {str(c) for c in read_goal(utterance, current=CURRENT).conditions} == expected
 
 
+@pytest.mark.parametrize(
+    "utterance",
+    ["also make coffee", "make a coffee too", "and a coffee", "make coffee as well", "add a coffee"],
+)
+def test_a_dish_named_as_an_addition_joins_the_dishes_wanted(utterance):
+    """Said during a salad without apple: the coffee is added, the salad kept as it was changed."""
+    salad = read_goal("make a salad without apple")
+    both = read_goal(utterance, current=salad)
+    assert both.dishes == ("salad", "coffee") and {str(c) for c in both.conditions} == NO_APPLE | COFFEE
+
+
+@pytest.mark.parametrize("utterance", ["make coffee", "make coffee instead", "make a coffee instead please"])
+def test_a_dish_named_alone_replaces_the_dishes_wanted(utterance):
+    both = read_goal(utterance, current=read_goal("make a salad"))
+    assert both.dishes == ("coffee",) and {str(c) for c in both.conditions} == COFFEE
+
+
+def test_an_ingredient_change_goes_to_the_dish_that_has_it():
+    """The apple is the salad's, whatever the order the dishes were named in."""
+    named_first = read_goal("make a salad and coffee without apple")
+    assert {str(c) for c in named_first.conditions} == NO_APPLE | COFFEE
+    both = read_goal("also make coffee", current=read_goal("make a salad"))
+    assert {str(c) for c in read_goal("no apple", current=both).conditions} == NO_APPLE | COFFEE
+    assert {str(c) for c in read_goal("add an egg", current=both).conditions} == WITH_EGG | COFFEE
+
+
+@pytest.mark.parametrize(
+    ("utterance", "named"),
+    [
+        ("make a salad without a knife", "the salad has no Knife; it can take: Apple"),
+        ("make a salad without the bowl", "the salad cannot be made without the Bowl"),
+        ("make toast without bread", "the toast cannot be made without the Bread"),
+        ("make coffee without a mug", "the coffee cannot be made without the Mug"),
+        ("make a salad without salad", "'salad' is a dish: name an ingredient to leave out"),
+    ],
+)
+def test_leaving_out_what_cannot_be_left_out_is_an_error(utterance, named):
+    with pytest.raises(NotUnderstood) as err:
+        read_goal(utterance)
+    assert named in str(err.value)
+
+
 def test_a_change_builds_on_the_previous_change():
     first = read_goal("salad without apple")
     second = read_goal("add an egg", current=first)

@@ -6,11 +6,15 @@ filler: [a, an, the, please, pls, some, me, i, id, im, would, like, love, want, 
          lets, let, go, ahead, little, bit, fresh, nice, quick, quickly, simple, tasty, it, them,
          that, this, be, get me, do, is, are, of, our, your, ok, okay, so, oh, actually, maybe,
          really, grilled, vegetable, vegetables, veggies, one, plate of, there, here, some more,
-         also make, also prepare, also cook]
+         also make, also prepare, also cook, instead]
 # Verbs before a dish ("make a salad", "bake a cake").
 dish_verbs: [make, prepare, cook, bake, fix, whip up, put together, have, get, serve, give, eat]
 # Clause joiners: a new part of the goal.
 joiners: [and, then, after that, afterwards, also, plus, but, and also, next, finally, first, ",", ";", and then, as well as]
+# In a change of goal, a dish named with one of these words (or after a leading "and") is
+# added to the dishes already wanted ("also make coffee", "a coffee too"); a dish named
+# without them replaces them ("make coffee", "make coffee instead").
+adds_to_goal: [also, too, as well, add, plus, another, additionally, in addition, on top]
 # Changes to a dish's ingredients.
 add: [with, add, extra, more, plus, also add, and add, including, include, put in, throw in, and some,
       too, as well, also with]

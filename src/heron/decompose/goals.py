@@ -234,6 +234,10 @@ class _Reader:
         self.pending = None if self.pending == "instead" else self.pending
 
     def _on_dish(self, value: str, w: Word) -> None:
+        if self.mode == "remove":
+            raise NotUnderstood(
+                f"'{w.text}' is a dish: name an ingredient to leave out (without apple, no tomato)"
+            )
         order = DishOrder(name=value)
         if self.last_obj is not None and self.mode is None and self.frame is None:
             order.include.append(self.last_obj)  # "an egg salad": the egg goes in
@@ -386,6 +390,41 @@ def command_conditions(c: Command) -> list[Condition]:
     return [x for x in out if not (x.target == WORK_AREA_TYPE and x.obj == WORK_AREA_TYPE)]
 
 
+def _route_changes(orders: list[DishOrder]) -> None:
+    """Give each ingredient change to the dish it concerns ("a salad and a coffee without
+    apple": the salad): a left-out ingredient to every dish that has it, an added one to
+    the last dish that takes it. Leaving out what no dish has, or what a dish cannot be
+    made without, is an error, never ignored."""
+    from heron.decompose.recipes import ingredients, required_objects
+
+    takes = {o.name: ingredients(recipes()[o.name]) for o in orders}
+    for order in orders:
+        for item in [i for i in order.exclude if i not in takes[order.name]]:
+            order.exclude.remove(item)
+            needing = [o.name for o in orders if item in required_objects(recipes()[o.name])]
+            if needing:
+                raise NotUnderstood(f"the {needing[0]} cannot be made without the {item}: it needs it")
+            having = [o for o in orders if item in takes[o.name]]
+            if not having:
+                dishes = " and ".join(o.name for o in orders)
+                known = ", ".join(sorted(set().union(*takes.values()))) or "none"
+                raise NotUnderstood(f"nothing to leave out: the {dishes} has no {item}; it can take: {known}")
+            for o in having:
+                o.exclude.append(item)
+        for item in [i for i in order.include if i not in takes[order.name]]:
+            fit = next((o for o in reversed(orders) if item in takes[o.name]), None)
+            if fit is not None:
+                order.include.remove(item)
+                fit.include.append(item)
+
+
+def _adds_to_goal(words: list[Word]) -> bool:
+    """Does the utterance add its dish to the current goal (`adds_to_goal`, or a leading "and")?"""
+    text = f" {' '.join(w.text for w in words)} "
+    adding = data_table("goal_language.yaml")["adds_to_goal"]
+    return text.startswith(" and ") or any(f" {phrase} " in text for phrase in adding)
+
+
 def _placement(place: str | None) -> str:
     return (
         "on" if place in ("StoveBurner", "CounterTop", "Plate", "SinkBasin", "DiningTable", "Shelf") else "in"
@@ -426,6 +465,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         raise NotUnderstood(
             f"did not understand {utterance!r}: it names no dish ({', '.join(recipes())}) and no command"
         )
+    _route_changes(orders)
     conditions: list[Condition] = []
     items: list[str] = []
     excluded: list[str] = []
@@ -438,6 +478,12 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         conditions += command_conditions(c)
     if current is not None and not reader.dishes:
         conditions = [*[c for c in current.commands if c not in conditions], *conditions]
+    commands = [c for cmd in reader.commands for c in command_conditions(cmd)]
+    if current is not None and reader.dishes and _adds_to_goal(reader.words):
+        # "also make coffee": the dishes (and commands) already wanted stay, as they were changed.
+        conditions, commands = [*current.conditions, *conditions], [*current.commands, *commands]
+        items, excluded = [*current.items, *items], [*current.excluded, *excluded]
+        orders = [*(DishOrder(name=d) for d in current.dishes if d not in {o.name for o in orders}), *orders]
     conditions = list(dict.fromkeys(conditions))
     name = " and ".join(o.name for o in orders) or utterance
     return GoalSpec(
@@ -447,6 +493,6 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         excluded=tuple(dict.fromkeys(excluded)),
         conditions=tuple(conditions),
         dishes=tuple(o.name for o in orders),
-        commands=tuple(c for cmd in reader.commands for c in command_conditions(cmd)),
+        commands=tuple(dict.fromkeys(commands)),
         quantities=tuple(sorted(reader.quantities.items())),
     )

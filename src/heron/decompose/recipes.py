@@ -122,8 +122,22 @@ def dish_conditions(order: DishOrder, current: GoalSpec | None) -> tuple[list[Co
 
 
 def _fits(recipe: dict, item: str) -> bool:
+    return item in ingredients(recipe)
+
+
+def required_objects(recipe: dict) -> set[str]:
+    """The objects a recipe's goal always names (toast's Bread, a salad's Bowl): never left out."""
+    goal = recipe["goal"]
+    grouped = (c for name in recipe.get("groups", {}) for c in goal.get(name, []))
+    templates = [*goal.get("always", []), *grouped]
+    conditions = [Condition.parse(t.format(item="X")) for t in templates]
+    return {n for c in conditions for n in (c.obj, c.target) if n and n != "X"}
+
+
+def ingredients(recipe: dict) -> set[str]:
+    """Every ingredient a recipe can take: its groups' defaults and its extras."""
     spec = recipe.get("groups", {})
-    return item in {i for g in spec.values() for i in g["default"]} | set(recipe.get("extras", []))
+    return {i for g in spec.values() for i in g["default"]} | set(recipe.get("extras", []))
 
 
 def needed_types(utterance: str, current: GoalSpec | None = None) -> list[str]:
