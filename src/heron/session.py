@@ -73,7 +73,7 @@ from heron.problem import AgentTravel, Entry, PlannedTask, Problem, RunningTask,
 from heron.scene import Scene
 from heron.schedule import SCHEDULERS, solve
 from heron.schedule.stability import Churn, plan_churn
-from heron.tasks import SubTask, TaskGraph
+from heron.tasks import Condition, SubTask, TaskGraph
 from heron.world import StepFailed, World, primitive_count
 
 #: Why a goal change calls a running task off (the log's record, the trace, the console).
@@ -860,10 +860,11 @@ class Session:
         whose object the plan never touches (the apple's pickup) is called off without
         planning again when the plan still runs and reaches the goal without the step. A
         step every plan from there would do again (opening the drawer the knife is in:
-        `needs_step`) is kept without planning again when it and then the plan reach the
-        goal (so planning without it would have found a plan, with that step in it).
+        `needs_step`) is kept without planning again when it and then the plan reach what
+        a plan from there must (so planning without it would have found a plan, with that
+        step in it).
         """
-        from heron.decompose.planner import needs_step, plan_goal
+        from heron.decompose.planner import goal_conditions, needs_step, plan_goal
 
         assert new.goal is not None
         asked = [c for c in new.goal.conditions if not c.relation.startswith("not_")]
@@ -878,7 +879,9 @@ class Session:
             if untouched and _reaches(remaining, world):
                 off.append(ex.task)
                 continue
-            if needs_step(new.goal, world, step.base_id) and _reaches(remaining, _redone(world, step)):
+            if needs_step(new.goal, world, step.base_id) and _reaches(
+                remaining, _redone(world, step), goal_conditions(new.goal, world)
+            ):
                 continue
             alt = plan_goal(new.goal, self.scene, world=world, allow_empty=True)
             if len(alt.tasks) <= len(remaining.tasks) and all(t.base_id != step.base_id for t in alt.tasks):
@@ -1195,14 +1198,19 @@ def _redone(world: World, step: SubTask) -> World | None:
     return after
 
 
-def _reaches(graph: TaskGraph, world: World | None) -> bool:
-    """Whether `graph` runs in `world` (left as it is; None: no world) and meets its goal's conditions."""
+def _reaches(
+    graph: TaskGraph, world: World | None, conditions: tuple[Condition, ...] | None = None
+) -> bool:
+    """Whether `graph` runs in `world` (left as it is; None: no world) and meets `conditions`
+    (default: its goal's)."""
     from heron.decompose.planner import PlanningError, verify
 
     if world is None:
         return False
+    if conditions is None:
+        conditions = graph.goal.conditions if graph.goal else ()
     try:
-        verify(graph, world.copy(), graph.goal.conditions if graph.goal else ())
+        verify(graph, world.copy(), conditions)
     except PlanningError:
         return False
     return True

@@ -658,7 +658,7 @@ def plan_goal(
 
     _check_scene(goal, scene)
     state = world or World.initial(scene, work_area)
-    conditions = (*goal.conditions, *leave_as_found(goal.conditions, state))
+    conditions = goal_conditions(goal, state)
     graph = plan_conditions(conditions, state)
     if not graph.tasks and not allow_empty:
         raise DecompositionError(
@@ -668,6 +668,11 @@ def plan_goal(
     return graph.replace(goal=goal.replace(conditions=conditions))
 
 
+def goal_conditions(goal: GoalSpec, world: World) -> tuple[Condition, ...]:
+    """What a plan for `goal` from `world` must reach: its conditions and `leave_as_found`'s."""
+    return (*goal.conditions, *leave_as_found(goal.conditions, world))
+
+
 def needs_step(goal: GoalSpec, world: World, task: str) -> bool:
     """Whether every plan `plan_goal` could give for `goal` from `world` has a `task` step
     (an `open_Drawer`, whatever its repeat number). True only when proved: without any
@@ -675,7 +680,7 @@ def needs_step(goal: GoalSpec, world: World, task: str) -> bool:
     problem (a fact value once reached stays reachable), which over-approximates what any
     plan can reach. False when not proved. A fixpoint over a few dozen actions, against
     a planner run (tens of milliseconds and a process) to find the same."""
-    conditions = (*goal.conditions, *leave_as_found(goal.conditions, world))
+    conditions = goal_conditions(goal, world)
     key = (_state_key(conditions, world), task)
     if key not in _NEEDED:
         if len(_NEEDED) > 512:
