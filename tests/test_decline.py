@@ -125,7 +125,7 @@ def test_simulated_declines_are_seeded_and_replay_exactly(tmp_path):
     assert {"task_declined", "question", "question_answered"} <= kinds
     session, _, logged = api.replay(tmp_path / "a.jsonl")
     assert {"type": "final", **session.results()} == logged
-    assert logged["success"] and logged["dropped_conditions"]
+    assert logged["dropped_conditions"] and not logged["success"]  # a part of the dish was dropped
 
 
 def test_console_api_decline_question_and_answer(tmp_path):
@@ -152,7 +152,9 @@ def test_console_api_decline_question_and_answer(tmp_path):
             st = post({"type": "answer", "task": "slice_Tomato", "drop": True}).json()
             assert not st["questions"] and "slice_Tomato" not in st["tasks"]
             st = drive(c, sid, pause=False)
-        assert st["finished"] and st["results"]["success"]
+        res = st["results"]  # what is left of the goal is met; the dish as asked was not made
+        assert st["finished"] and res["goal_met"] and not res["success"]
+        assert res["dropped_conditions"] == ["Tomato sliced", "Tomato in Bowl"]
         assert st["results"]["dropped_conditions"] == ["Tomato sliced", "Tomato in Bowl"]
     finally:
         server.stop()

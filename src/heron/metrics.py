@@ -2,7 +2,8 @@
 
 SR: share of successful trials (every sub-task of the *final* goal done by a capable
 agent, never before its predecessors, every precondition held, the final state meets
-the final goal; a method that ignores a goal change fails). TR: sub-tasks of the final
+the final goal, no part of the goal dropped after a decline; a method that ignores a
+goal change fails). TR: sub-tasks of the final
 graph done / all of them. B (Balance) as the paper's logs compute it: min / max of the
 sub-tasks done by the humans and by the robots (4 and 9 give 0.444; an idle side gives
 0). TS: sub-tasks executed (the paper's logs count sub-task steps). TI: realised

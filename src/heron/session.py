@@ -1137,7 +1137,8 @@ class Session:
         completed = [t for t in final if t in self.done]
         unmet = self.world.unmet(scored.goal)
         checklist = len(completed) == len(final)
-        success = checklist and not self.failures and not self.violations and not unmet and not self.questions
+        flaws = self.failures or self.violations or unmet or self.questions or self.dropped
+        success = checklist and not flaws
         return {
             "success": success,
             "final_makespan": max((e.end or 0.0 for e in self.done.values()), default=0.0),

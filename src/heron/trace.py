@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from heron.events import Event, Pause, Progress, Utterance
+from heron.events import Answered, Declined, Event, Pause, Progress, Utterance
 from heron.session import CALLED_OFF_WHY, Executed, Replan, Session
 
 BAR = "=" * 45
@@ -20,7 +20,7 @@ def format_trace(session: Session, goal: str) -> str:
     for i, rp in enumerate(plans):
         until = plans[i + 1].time if i + 1 < len(plans) else float("inf")
         if i > 0:
-            out += ["", *_interrupt(rp, _cause(session.events, rp.time))]
+            out += ["", *_interrupt(rp, _cause(session.events, rp))]
             if rp.trigger == "goal_change":
                 out += [
                     f">>> {e.agent} stops {e.task}: {CALLED_OFF_WHY}."
@@ -30,22 +30,35 @@ def format_trace(session: Session, goal: str) -> str:
             out.append(f"--- Triggering Dynamic Re-planning (Count: {rp.count}) ---")
         out += _schedule_block(rp, [e for e in humans if rp.time <= e.start < until])
     out += [f"!!! FAILED: {failure}" for failure in session.failures]
+    out += [f"!!! DROPPED from the goal (declined, nobody else can do it): {c}" for c in session.dropped]
     out += ["", BAR, "EXPERIMENT FINISHED", BAR, "--- FINAL RESULTS ---"]
     res = session.results()
     out.append(json.dumps({k: res[k] for k in RESULT_KEYS}, indent=2))
     return "\n".join(out)
 
 
-def _cause(events: list[Event], time: float) -> Event | None:
-    """The last person's event (pause, instruction, progress report) at or before `time`."""
-    return next(
-        (e for e in reversed(events) if isinstance(e, Pause | Utterance | Progress) and e.t <= time + 1e-9),
-        None,
-    )
+#: The person's events that may cause a re-plan of each trigger (the last one at its time wins).
+_CAUSES: dict[str, tuple[type, ...]] = {
+    "decline": (Declined,),
+    "goal_change": (Utterance, Answered),
+    "pause": (Pause,),
+    "performance": (Progress,),
+}
+
+
+def _cause(events: list[Event], rp: Replan) -> Event | None:
+    """The last person's event of the kind that causes `rp`'s trigger, at or before its time."""
+    kinds = _CAUSES.get(rp.trigger, (Pause, Utterance, Progress))
+    return next((e for e in reversed(events) if isinstance(e, kinds) and e.t <= rp.time + 1e-9), None)
 
 
 def _interrupt(rp: Replan, cause: Event | None) -> list[str]:
     at = f"[SimManager @ t={rp.time:.2f}s]"
+    if isinstance(cause, Declined) and rp.trigger == "decline":
+        return [f"{at} Event: 'task_declined'", f">>> INTERRUPT: {cause.agent} declined {cause.task}."]
+    if isinstance(cause, Answered):
+        answer = "drop that part of the goal" if cause.drop else "keep it"
+        return [f"{at} Event: 'question_answered'", f">>> INTERRUPT: about {cause.task}: {answer}."]
     if rp.trigger == "goal_change" and cause is not None:
         text = cause.text if isinstance(cause, Utterance) else ""
         return [
