@@ -66,6 +66,17 @@ def test_registry_errors_name_the_problem(tmp_path, monkeypatch):
     ):
         get_executor("needs-extra")
     sys.modules.pop("needs_extra", None)
+    with pytest.raises(ExecutorError, match="'os:path' names a module, which cannot be built"):
+        get_executor("os:path")
+    (tmp_path / "needs_args.py").write_text(
+        "class R:\n    def __init__(self, host):\n        self.host = host\n"
+        "class Broken:\n    def __init__(self):\n        raise TypeError('a bug of its own')\n"
+    )
+    with pytest.raises(ExecutorError, match=r"cannot be built with no arguments: .*missing 1 required"):
+        get_executor("needs_args:R")
+    with pytest.raises(TypeError, match="a bug of its own"):  # not mistaken for a missing argument
+        get_executor("needs_args:Broken")
+    sys.modules.pop("needs_args", None)
     with pytest.raises(ExecutorError, match=r"is not of the form 'package\.module:attribute'"):
         register("bad", "just_a_name")
 

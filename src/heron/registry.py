@@ -131,8 +131,21 @@ class Registry(Generic[T]):
         entry = self.entry(name)
         factory = self.factory(name)
         merged = {**entry.options, **(entry.reproducible if reproducible else {}), **options}
-        _check_options(factory, merged, f"{self.noun} {name!r}", self.error)
-        return factory(**merged)
+        what = f"{self.noun} {name!r}"
+        if not callable(factory):
+            kind = type(factory).__name__
+            raise self.error(f"{what} names a {kind}, which cannot be built; give module:Class (a class)")
+        _check_options(factory, merged, what, self.error)
+        try:
+            return factory(**merged)
+        except TypeError as exc:
+            if _binds(factory, merged):  # the arguments fit: the error is the factory's own
+                raise
+            given = ", ".join(sorted(merged)) or "no arguments"
+            raise self.error(
+                f"{what} cannot be built with {given}: {exc}; HERON builds it with those alone, so give "
+                "its other settings defaults (or read them from the environment or a file)"
+            ) from None
 
     def _load_entry_points(self) -> None:
         """Add the plug-ins that installed packages declare in this role's entry-point group."""
@@ -153,6 +166,17 @@ def _split(path: str, error: type[HeronError]) -> tuple[str, str]:
     if not sep or not module or not attr:
         raise error(f"{path!r} is not of the form 'package.module:attribute'")
     return module, attr
+
+
+def _binds(factory: Callable[..., Any], options: Mapping[str, Any]) -> bool:
+    """Do `options` fit the factory's signature (True when it has none to check)?"""
+    try:
+        inspect.signature(factory).bind(**options)
+    except TypeError:
+        return False
+    except ValueError:  # no signature
+        return True
+    return True
 
 
 def _check_options(
