@@ -254,7 +254,8 @@ def team_case(name: str, data: Any, expect: str) -> Case:
 
 
 TEAMS = [
-    team_case("robot-no-arm", mutated(TEAM, ("agents", 1, "arm"), ...), "needs an 'arm'"),
+    team_case("robot-null-arm", mutated(TEAM, ("agents", 1, "arm"), None), "needs an arm: leave 'arm' out"),
+    team_case("hand-phase", mutated(TEAM, ("agents", 0, "hand_times"), {"chop": 18}), "no hand phase 'chop'"),
     team_case("negative-speed", mutated(TEAM, ("agents", 0, "base"), {"max_linear_velocity": -1}), "greater"),
     team_case("nan-speed", mutated(TEAM, ("agents", 0, "base"), {"max_linear_velocity": NAN}), "finite"),
     team_case("inf-reach", mutated(TEAM, ("agents", 1, "arm", "max_reach"), INF), "finite"),
@@ -263,7 +264,7 @@ TEAMS = [
     team_case("unknown-key", mutated(TEAM, ("agents", 0, "wings"), 2), "unknown key"),
     team_case("a-number", 7, "team file"),
     team_case("empty", {"agents": []}, "at least 1"),
-    team_case("hand-negative", mutated(TEAM, ("agents", 0, "hand_times"), {"slice": -3}), "negative"),
+    team_case("hand-negative", mutated(TEAM, ("agents", 0, "hand_times"), {"cut": -3}), "negative"),
     team_case("hand-nan", mutated(TEAM, ("agents", 0, "hand_times"), {"slice": NAN}), "finite"),
     Case(
         "team-too-many",

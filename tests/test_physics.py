@@ -99,6 +99,17 @@ def test_knife_and_stove_rules_keep_work_with_the_human(fp1):
     assert est.problem.task("Heat_Mug_by_Microwave").resources == ("Microwave|-00.24|+01.69|-02.53",)
 
 
+def test_a_team_file_agent_takes_its_kinds_defaults(tmp_path):
+    """Unset fields: the paper's robot (UR3 arm, Husky base), a person's walking pace."""
+    from heron.agents import HUMAN_BASE, load_team
+
+    path = tmp_path / "team.json"
+    path.write_text('{"agents": [{"id": "ann", "kind": "human"}, {"id": "r1", "kind": "robot"}]}')
+    ann, r1 = load_team(path).agents
+    assert ann.base == HUMAN_BASE and ann.base.max_linear_velocity == 1.2 and ann.arm is None
+    assert r1.arm == ArmSpec() and r1.base == default_robot().base and r1.base.max_linear_velocity == 1.0
+
+
 def test_human_hand_times_override(fp1):
     quick = default_human().replace(hand_times={"cut": 10.0})
     est = PhysicsEstimator().estimate(

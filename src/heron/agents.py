@@ -8,10 +8,11 @@ Users describe their own team in a JSON/YAML file (`load_team`).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
+from heron.data_tables import data_table
 from heron.errors import AgentSpecError
 from heron.io import format_validation_error, read_data_file
 from heron.limits import env_name, limit
@@ -25,6 +26,12 @@ class BaseSpec(Frozen):
     linear_acceleration: float = Field(0.5, gt=0, description="m/s^2")
     max_angular_velocity: float = Field(120.0, gt=0, description="deg/s")
     navigation_overhead: float = Field(1.0, ge=0, description="s, perception and planning")
+
+
+#: A person's walking: a kitchen pace, quick turns, little to plan.
+HUMAN_BASE = BaseSpec(
+    max_linear_velocity=1.2, linear_acceleration=1.0, max_angular_velocity=180.0, navigation_overhead=0.5
+)
 
 
 class ArmSpec(Frozen):
@@ -60,13 +67,32 @@ class AgentSpec(Frozen):
     )
     payload_kg: float | None = Field(None, gt=0)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _kind_defaults(cls, data: Any) -> Any:
+        """Unset parts take the kind's: a person walks at a person's pace (not the robot
+        base's), a robot given no `arm` has the paper's UR3."""
+        if isinstance(data, dict) and data.get("kind") == "human" and "base" not in data:
+            return {**data, "base": HUMAN_BASE}
+        if isinstance(data, dict) and data.get("kind") == "robot" and "arm" not in data:
+            return {**data, "arm": ArmSpec()}
+        return data
+
     @model_validator(mode="after")
     def _kind_fits(self) -> AgentSpec:
         if self.kind == "robot" and self.arm is None:
-            raise ValueError(f"robot {self.id!r} needs an 'arm' spec")
-        for verb, seconds in self.hand_times.items():
+            raise ValueError(
+                f"robot {self.id!r} needs an arm: leave 'arm' out (or give {{}}) for the paper's UR3, "
+                "or give its figures (max_reach, ...)"
+            )
+        phases = data_table("physics.yaml")["human_phases"]
+        for phase, seconds in self.hand_times.items():
+            if phase not in phases:
+                raise ValueError(
+                    f"agent {self.id!r}: no hand phase {phase!r}; hand_times takes: {', '.join(phases)}"
+                )
             if seconds < 0:
-                raise ValueError(f"agent {self.id!r}: hand time of {verb!r} is negative ({seconds})")
+                raise ValueError(f"agent {self.id!r}: hand time of {phase!r} is negative ({seconds})")
         return self
 
 
@@ -76,17 +102,8 @@ def default_robot(agent_id: str = "robot") -> AgentSpec:
 
 
 def default_human(agent_id: str = "human") -> AgentSpec:
-    """A person walking at a kitchen pace; hand times come from `data/human_times.yaml`."""
-    return AgentSpec(
-        id=agent_id,
-        kind="human",
-        base=BaseSpec(
-            max_linear_velocity=1.2,
-            linear_acceleration=1.0,
-            max_angular_velocity=180.0,
-            navigation_overhead=0.5,
-        ),
-    )
+    """A person walking at a kitchen pace (`HUMAN_BASE`); hand times from `data/physics.yaml`."""
+    return AgentSpec(id=agent_id, kind="human")
 
 
 class Team(Frozen):
