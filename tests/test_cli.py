@@ -92,6 +92,15 @@ def _write(tmp_path, name, text):
             "no agent can do it",
         ),
         (["solve", "missing.json"], "file not found"),
+        (["solve", EXAMPLES / "salad_graph.json"], "is a task graph (task names and dependencies)"),
+        (
+            [
+                "solve",
+                'PROBLEM:{"agents": [{"id": "h", "kind": "human"}], '
+                '"tasks": [{"id": "t", "duration": {"h": -1}}]}',
+            ],
+            "tasks.0: task 't': duration for agent 'h' is negative",  # our words, no pydantic prefix
+        ),
         (["solve", EXAMPLES / "salad_problem.json", "--solver", "gurobi"], "unknown solver 'gurobi'"),
     ],
 )
@@ -109,6 +118,17 @@ def test_bad_input_is_one_clear_line_and_nonzero_exit(run_cli, tmp_path, args, f
     assert fragment in text
     assert "Traceback" not in text
     assert len(text.splitlines()) == 1, text
+
+
+def test_resetting_a_profile_the_store_lacks_names_the_ones_it_has(run_cli, tmp_path):
+    from heron.learning import CalibrationStore
+
+    store = tmp_path / "cal.sqlite"
+    code, _, err = run_cli("simulate", "make a salad", "--seed", "1", "--store", store)
+    assert code == 0, err
+    code, out, err = run_cli("calibration", "reset", "--store", store, "--profile", "nobody")
+    assert code == 2 and "has no profile 'nobody'; its profiles: human, robot" in err + out
+    assert {row[0] for row in CalibrationStore(store).rows()} == {"human", "robot"}  # nothing removed
 
 
 def test_scenes_listing_and_show(run_cli):

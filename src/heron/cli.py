@@ -616,12 +616,18 @@ def calibration_reset(
     profile: Annotated[str | None, typer.Option("--profile", help="forget only this profile")] = None,
 ) -> None:
     """Forget what was learned (everything, or one agent profile / agent kind)."""
+    from heron.errors import closest_names
     from heron.learning import CalibrationStore
 
     if not store.exists():
         out.print(f"{store}: nothing to reset", markup=False)
         return
-    removed = CalibrationStore(store).reset(profile)
+    calibration = CalibrationStore(store)
+    removed = calibration.reset(profile)
+    if profile is not None and not removed:
+        known = sorted({row[0] for row in calibration.rows()})
+        names = closest_names(profile, known) if known else "none"
+        raise HeronError(f"{store} has no profile {profile!r}; its profiles: {names}")
     out.print(f"{removed} calibration rows removed from {store}", markup=False)
 
 

@@ -197,6 +197,8 @@ def format_validation_error(exc: Exception, what: str) -> str:
             msg = "unknown key (remove it; see the file format in the README)"
         elif err.get("type") == "finite_number":
             msg = "must be a finite number (not NaN or Infinity)"
+        elif err.get("type") == "value_error":
+            msg = msg.removeprefix("Value error, ")  # our own validators' words, as they are
         parts.append(f"{loc}: {msg}" if loc else msg)
     more = len(errors()) - 3
     tail = f" (+{more} more)" if more > 0 else ""

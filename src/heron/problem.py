@@ -315,6 +315,12 @@ def load_problem(path: str | Path) -> Problem:
     data = read_data_file(path)
     if not isinstance(data, dict):
         raise ProblemError(f"{path}: a problem file must hold a JSON object")
+    tasks = data.get("tasks")
+    if "agents" not in data and isinstance(tasks, list) and tasks and all(isinstance(t, str) for t in tasks):
+        raise ProblemError(
+            f"{path} is a task graph (task names and dependencies), not a problem (agents and "
+            f"durations): plan it with `heron plan --graph {path}`"
+        )
     try:
         return Problem.model_validate(data)
     except ValidationError as exc:
