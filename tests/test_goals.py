@@ -256,6 +256,8 @@ def test_an_ingredient_change_goes_to_the_dish_that_has_it():
         ("make toast without bread", "the toast cannot be made without the Bread"),
         ("make coffee without a mug", "the coffee cannot be made without the Mug"),
         ("make a salad without salad", "'salad' is a dish: name an ingredient to leave out"),
+        ("make a salad and a sandwich", "the salad and the sandwich need the Lettuce in the Bowl and on the"),
+        ("make a salad and put the apple in the fridge", "the goal needs the Apple in the Bowl and in the"),
     ],
 )
 def test_leaving_out_what_cannot_be_left_out_is_an_error(utterance, named):

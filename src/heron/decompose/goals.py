@@ -418,6 +418,21 @@ def _route_changes(orders: list[DishOrder]) -> None:
                 fit.include.append(item)
 
 
+def _one_place_each(conditions: list[Condition], dishes: list[str]) -> None:
+    """One object cannot end in two places: say so (the planner would only find no plan)."""
+    places: dict[str, list[str]] = {}
+    for c in conditions:
+        if c.relation in ("in", "on") and c.target:
+            places.setdefault(c.obj, []).append(f"{c.relation} the {c.target}")
+    for obj, where in places.items():
+        if len(where) > 1:
+            wanted = f"the {' and the '.join(dishes)} need" if len(dishes) > 1 else "the goal needs"
+            raise NotUnderstood(
+                f"{wanted} the {obj} {' and '.join(where)}, but HERON plans one {obj} "
+                "(one object per type): ask for one, then the other"
+            )
+
+
 def _adds_to_goal(words: list[Word]) -> bool:
     """Does the utterance add its dish to the current goal (`adds_to_goal`, or a leading "and")?"""
     text = f" {' '.join(w.text for w in words)} "
@@ -485,6 +500,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         items, excluded = [*current.items, *items], [*current.excluded, *excluded]
         orders = [*(DishOrder(name=d) for d in current.dishes if d not in {o.name for o in orders}), *orders]
     conditions = list(dict.fromkeys(conditions))
+    _one_place_each(conditions, [o.name for o in orders])
     name = " and ".join(o.name for o in orders) or utterance
     return GoalSpec(
         dish=name,
