@@ -158,3 +158,20 @@ def test_an_appliance_process_takes_its_cooking_time_and_its_successors_wait(goa
     after = [e for e in result.schedule.entries if (task, e.task) in set(result.problem.deps)]
     assert entry.end >= entry.start + seconds and all(e.start >= entry.end for e in after)
     assert bool(after) == task.startswith("toggle_on")  # switched off (and the toast taken) after
+
+
+def test_a_scene_without_a_floor_grid_or_with_an_object_off_it_is_an_error(fp1):
+    """No walking time is guessed: no grid, or a thing 998 m from it, stops with the reason."""
+    from heron.api import plan
+    from heron.errors import SceneError
+    from heron.scene import Scene
+
+    data = fp1.model_dump(mode="json", by_alias=True)
+    with pytest.raises(SceneError, match="has no reachable_positions"):
+        plan("make a salad", Scene.model_validate({**data, "reachable_positions": []}), time_limit=2.0)
+    def moved(o: dict) -> dict:
+        return {**o, "position": {**o["position"], "x": 1000.0}} if o["type"] == "Tomato" else o
+
+    far = [moved(o) for o in data["objects"]]
+    with pytest.raises(SceneError, match=r"\(Tomato\) in scene FloorPlan1 is 998\.\d m from the nearest"):
+        plan("make a salad", Scene.model_validate({**data, "objects": far}), time_limit=2.0)

@@ -17,6 +17,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
 from heron.agents import BaseSpec
+from heron.errors import SceneError
 from heron.scene import Scene
 
 GRID_STEP = 0.25
@@ -56,8 +57,10 @@ class NavGrid:
     def __init__(self, scene: Scene) -> None:
         pts = np.array([(p.x, p.z) for p in scene.reachable_positions], dtype=float)
         if len(pts) == 0:
-            start = scene.agent_start
-            pts = np.array([[start.x, start.z]])
+            raise SceneError(
+                f"scene {scene.name} has no reachable_positions (AI2-THOR's 0.25 m floor grid, from "
+                "GetReachablePositions): HERON needs them to time walking and check reach; add them"
+            )
         tree = cKDTree(pts)
         pairs = tree.query_pairs(GRID_STEP * math.sqrt(2) + 1e-6, output_type="ndarray")
         rows, cols, weights = [], [], []

@@ -23,12 +23,17 @@ import networkx as nx
 
 from heron.agents import AgentSpec, Team
 from heron.data_tables import data_table
+from heron.errors import SceneError
 from heron.estimate import Estimate, Note
 from heron.estimate.navigation import NavGrid, nav_grid, navigation_time
 from heron.grounding import Grounding, default_work_area, ground_graph
 from heron.problem import AgentTravel, Problem, ProblemAgent, ProblemTask
 from heron.scene import Scene, SceneObject
 from heron.tasks import SubTask, TaskGraph
+
+#: The farthest an object may lie from the walkable floor (m): the 30 AI2-THOR kitchens
+#: reach 4.8 (a cabinet in FloorPlan19); farther is a scene error, not a free carry.
+OFF_GRID_LIMIT = 6.0
 
 #: Tasks that hold an appliance or the one knife for their whole duration.
 _RESOURCE_VERBS = {"heat", "boil", "slice"}
@@ -112,6 +117,12 @@ class PhysicsEstimator:
             if obj_id not in places:
                 obj = scene.get(obj_id)
                 idx, dist = grid.nearest(obj.position.x, obj.position.z)
+                if dist > OFF_GRID_LIMIT:
+                    raise SceneError(
+                        f"{obj.id} ({obj.type}) in scene {scene.name} is {dist:.1f} m from the nearest "
+                        f"reachable floor point the agents can walk to (at most {OFF_GRID_LIMIT:g} m in "
+                        "AI2-THOR's kitchens): check its position and the scene's reachable_positions"
+                    )
                 places[obj_id] = _Place(obj, idx, dist)
             return places[obj_id]
 
