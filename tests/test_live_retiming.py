@@ -173,3 +173,28 @@ def test_a_person_finishing_on_plan_does_not_replan(fp1):
     s.finish("human", 10.5)
     assert [r.trigger for r in s.replans] == ["initial"]
     assert starts(s)["put_Tomato_in_Bowl"] == pytest.approx(10.5)
+
+
+class EitherBowlEstimator(HandEstimator):
+    """The hand-made durations, but the person can fetch the bowl too (6 s)."""
+
+    def estimate(self, graph, scene, team) -> Estimate:
+        est = super().estimate(graph, scene, team)
+        bowl = est.problem.task("pickup_Bowl").replace(duration={"robot": 5.0, "human": 6.0})
+        tasks = tuple(bowl if t.id == "pickup_Bowl" else t for t in est.problem.tasks)
+        return est.replace(problem=est.problem.replace(tasks=tasks))
+
+
+def test_a_person_starting_the_robots_task_replans_the_robot(fp1):
+    """By hand: the person takes the bowl (0-6), then the tomato (6-16) and the lettuce (16-20);
+    the robot, no longer fetching the bowl, puts the tomato in it (16-24)."""
+    graph = TaskGraph(tasks=tuple(SubTask.parse(t) for t in DURATIONS), deps=DEPS)
+    config = SessionConfig(time_limit=5.0)
+    s = Session(scene=fp1, team=default_team(), graph=graph, config=config, estimator=EitherBowlEstimator())
+    assert s.schedule.entry("pickup_Bowl").agent == "robot"
+    s.start("pickup_Bowl", "human", 0.0)
+    assert [r.trigger for r in s.replans] == ["initial", "performance"]
+    bowl = s.schedule.entry("pickup_Bowl")
+    assert (bowl.agent, bowl.start, bowl.end) == ("human", 0.0, 6.0)
+    assert s.schedule.makespan == pytest.approx(24.0)
+    assert starts(s)["put_Tomato_in_Bowl"] == pytest.approx(16.0)

@@ -533,6 +533,9 @@ class Session:
             return False
         planned = self.planned_duration(task, agent)
         self.running[agent] = Executed(task, agent, t, travel=ev.travel, planned=planned, estimate=planned)
+        meant = next((e.agent for e in self.schedule.entries if e.task == task), agent)
+        if meant != agent and "performance" in self.config.replan_on:
+            self._replan("performance")  # someone took another agent's task: that agent's plan changes
         return True
 
     def _on_incapable(self, ev: Incapable) -> None:
