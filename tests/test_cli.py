@@ -46,6 +46,20 @@ def test_plan_from_graph_prints_a_valid_schedule_and_gantt(run_cli, tmp_path):
     assert png.stat().st_size > 10_000
 
 
+def test_a_graph_that_cannot_run_as_scheduled_is_said_so(run_cli, tmp_path):
+    """The salad graph without its dependencies: its schedule puts the tomato in the bowl before
+    anyone fetched it; each step that cannot run there is named (the paper's graph, written
+    for a knife on the counter, also learns that FloorPlan1 keeps it in a closed drawer)."""
+    graph = json.loads((EXAMPLES / "salad_graph.json").read_text())
+    loose = _write(tmp_path, "loose.json", json.dumps({"tasks": graph["tasks"], "dependencies": []}))
+    code, out, err = run_cli("plan", "--graph", loose, "--scene", "FloorPlan1")
+    assert code == 0 and "Makespan" in out
+    assert "put_Tomato_in_Bowl: the Tomato has not been fetched yet" in err
+    assert "pickup_Knife: the Knife is inside the closed Drawer; open it first" in err
+    code, _, err = run_cli("plan", "make a salad", "--scene", "FloorPlan1")
+    assert code == 0 and "as scheduled" not in err  # HERON's own graphs run as scheduled
+
+
 def test_plan_explain_gives_reasons(run_cli):
     code, out, _ = run_cli("plan", "--graph", EXAMPLES / "salad_graph.json", "--explain")
     assert code == 0

@@ -80,7 +80,36 @@ def plan_graph(
         problem = _human_running(problem, graph, human_doing)
         est = est.replace(problem=problem)
     schedule = solve(problem, solver=solver, time_limit=time_limit)
-    return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule)
+    notes = _runs_as_scheduled(graph, scene, est.work_area or work_area, schedule)
+    return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule, notes=notes)
+
+
+def _runs_as_scheduled(
+    graph: TaskGraph, scene: Scene, work_area: str | None, schedule: Schedule
+) -> tuple[str, ...]:
+    """Play the schedule in the symbolic world (each task starting when scheduled, after what
+    has finished by then) and say of each step that could not run there why (a put before
+    its pickup, when the graph lacks that dependency; a knife in a drawer nobody opens), so
+    that a plan of a hand-written graph never looks valid when it is not."""
+    from heron.world import StepFailed, World
+
+    if not schedule.has_solution:
+        return ()
+    world = World.initial(scene, work_area)
+    finishing = sorted(schedule.entries, key=lambda e: e.end)
+    done, problems = 0, []
+    for e in sorted(schedule.entries, key=lambda e: (e.start, e.end)):
+        while done < len(finishing) and finishing[done].end <= e.start + 1e-9:
+            world.finish(graph.get(finishing[done].task))
+            done += 1
+        try:
+            world.check(graph.get(e.task))
+        except StepFailed as exc:
+            problems.append(
+                f"as scheduled in {scene.name}, at {e.start:.2f} s {exc} (the graph lacks a step "
+                "or a dependency there; or let HERON decompose the goal)"
+            )
+    return tuple(problems)
 
 
 def _human_running(problem: Problem, graph: TaskGraph, task_name: str) -> Problem:
@@ -176,7 +205,7 @@ def plan(
     )
     if estimator is not None:
         notes.extend(estimator.notes)
-    return result.replace(notes=tuple(notes))
+    return result.replace(notes=(*notes, *result.notes))
 
 
 def benchmark_task(name: str) -> dict:
