@@ -201,6 +201,9 @@ def test_typos_suggest_the_closest_known_words():
 def test_quantities_are_reported_not_dropped():
     goal = read_goal("a fruit bowl with two apples")
     assert goal.quantities == (("Apple", 2),)
+    assert read_goal("make three salads").quantities == (("salad", 3),)
+    assert read_goal("make 2 coffees and toast").quantities == (("coffee", 2),)
+    assert read_goal("make one salad").quantities == ()
 
 
 CURRENT = GoalSpec(dish="salad", dishes=("salad",), items=("Lettuce", "Tomato", "Apple"))

@@ -183,11 +183,14 @@ def plan(
     `standins` relabels objects of similar size as types the goal needs and the kitchen
     lacks (`heron.standins`); so does a scene named `FloorPlanN+standins`.
     """
+    from heron.decompose.recipes import recipes
+
     scene = _scene(scene, goal, standins)
     notes: list[str] = []
     graph = decompose(goal, scene, llm=llm, work_area=work_area, notes=notes)
     for type_name, count in graph.goal.quantities if graph.goal else ():
-        notes.append(f"you asked for {count} {type_name}; HERON plans one (one object per type)")
+        what = "of each dish" if type_name in recipes() else "object per type"
+        notes.append(f"you asked for {count} of {type_name}; HERON plans one (one {what})")
     estimator = None
     if llm:
         from heron.estimate.llm import LLMEstimator

@@ -238,6 +238,10 @@ class _Reader:
             raise NotUnderstood(
                 f"'{w.text}' is a dish: name an ingredient to leave out (without apple, no tomato)"
             )
+        if self.number is not None:
+            if self.number != 1:
+                self.quantities[value] = self.number  # "three salads": said, not silently made one
+            self.number = None
         order = DishOrder(name=value)
         if self.last_obj is not None and self.mode is None and self.frame is None:
             order.include.append(self.last_obj)  # "an egg salad": the egg goes in
