@@ -60,6 +60,22 @@ def test_a_graph_that_cannot_run_as_scheduled_is_said_so(run_cli, tmp_path):
     assert code == 0 and "as scheduled" not in err  # HERON's own graphs run as scheduled
 
 
+def test_a_replay_that_differs_names_what_differs(run_cli, tmp_path):
+    log = tmp_path / "run.jsonl"
+    code, _, err = run_cli("simulate", "make a salad", "--seed", "2", "--log", log)
+    assert code == 0, err
+    code, _, err = run_cli("replay", log)
+    assert code == 0 and "replay matches the log" in err
+    lines = log.read_text().splitlines()
+    final = json.loads(lines[-1])
+    assert final["type"] == "final"
+    log.write_text("\n".join([*lines[:-1], json.dumps({**final, "final_makespan": 1.5})]) + "\n")
+    code, _, err = run_cli("replay", log)
+    assert code == 1
+    assert "replay DIFFERS from the log in final_makespan (e.g. final_makespan: replayed" in err
+    assert "logged 1.5)" in err
+
+
 def test_plan_explain_gives_reasons(run_cli):
     code, out, _ = run_cli("plan", "--graph", EXAMPLES / "salad_graph.json", "--explain")
     assert code == 0

@@ -300,10 +300,22 @@ def replay(
     _report_trial(session, header["goal"], as_json, None)
     if logged is not None:
         now = session.results()
-        same = all(now[k] == logged.get(k) for k in now)
-        print("replay matches the log" if same else "replay DIFFERS from the log", file=sys.stderr)
-        if not same:
-            raise typer.Exit(1)
+        differ = [k for k in now if now[k] != logged.get(k)]
+        if not differ:
+            print("replay matches the log", file=sys.stderr)
+            return
+        first = differ[0]
+        print(
+            f"replay DIFFERS from the log in {', '.join(differ)} (e.g. {first}: replayed "
+            f"{_short(now[first])}, logged {_short(logged.get(first))})",
+            file=sys.stderr,
+        )
+        raise typer.Exit(1)
+
+
+def _short(value: object, width: int = 80) -> str:
+    text = printable(json.dumps(value, default=str))
+    return text if len(text) <= width else text[: width - 1] + "…"
 
 
 def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) -> None:
