@@ -89,6 +89,21 @@ def test_below_by_the_means_and_paired():
     assert (same["wins"], same["ties"], same["losses"]) == (1, 3, 0)
 
 
+def test_a_cell_no_trial_can_succeed_in_is_said_with_its_reason():
+    from heron.report import failed_cells
+
+    fail = {**_r(False, 0, 0, 0, 0.0), "failures": ["task 'slice_Tomato': no agent can do it"]}
+    cells = {
+        ("salad", "0h1r", "paper", 0, "oracle"): [fail, fail],
+        ("salad", "0h1r", "paper", 0, "heron"): [fail, fail],
+        ("salad", "1h1r", "paper", 0, "oracle"): [fail, _r(True, 1, 1, 1, 90.0)],  # one success: fine
+    }
+    assert failed_cells(cells) == [
+        "NO SUCCESS: oracle failed every trial of salad 0h1r paper warm=0: "
+        "task 'slice_Tomato': no agent can do it"
+    ]
+
+
 def test_balance_and_steps_as_the_paper_counts_them():
     from heron.api import benchmark_scene, benchmark_task
     from heron.decompose.recipes import RecipeDecomposer

@@ -535,6 +535,7 @@ def _bench_report(
     """Write and print Table 1/2 (first team and kitchen), the grid, estimation accuracy, oracle bugs."""
     from heron.report import (
         estimation_table,
+        failed_cells,
         grid_table,
         oracle_bugs,
         paired,
@@ -560,7 +561,7 @@ def _bench_report(
         grid_md += f"\nGrid, {'cold start' if w == 0 else f'warm after {w} training trials'}:\n\n"
         grid_md += grid_table(cells, methods, warm=w)
     est = estimation_table(cells, methods)
-    bugs = oracle_bugs(cells, methods)
+    bugs = oracle_bugs(cells, methods) + failed_cells(cells)
     parts += [grid_md, "Estimation accuracy (MAPE of duration estimates vs realised)\n\n" + est]
     if not any(b.startswith(("BUG", "NOT CHECKED")) for b in bugs):
         bugs.insert(0, "No trial beat the oracle.")

@@ -178,6 +178,27 @@ def oracle_bugs(cells: dict[tuple, list[dict]], methods: list[str]) -> list[str]
     return out
 
 
+def failed_cells(cells: dict[tuple, list[dict]]) -> list[str]:
+    """A line per cell in which no trial of the oracle (else of HERON) succeeded, with the
+    first reason: the team cannot make the dish there, which a bare SR of 0 does not say."""
+    out = []
+    for task, team, scene, warm in sorted({k[:4] for k in cells}):
+        for m in ("oracle", "heron"):
+            rs = cells.get((task, team, scene, warm, m))
+            if rs:
+                break
+        else:
+            continue
+        if any(r["success"] for r in rs):
+            continue
+        first = rs[0]
+        why = (first.get("failures") or first.get("violations") or first.get("questions") or [""])[0]
+        unmet = ", ".join(first.get("unmet_conditions", []))
+        reason = why or (f"{unmet} not reached" if unmet else "see the trials' failures")
+        out.append(f"NO SUCCESS: {m} failed every trial of {task} {team} {scene} warm={warm}: {reason}")
+    return out
+
+
 def table2(results: dict[tuple[str, str], list[dict]], tasks: list[str]) -> str:
     """Markdown: HERON's measured re-planning solve times, mean (max), k = 0, 1, 2, beside the paper's."""
     lines = ["| Task | k=0 | k=1 | k=2 | paper MILP k=0 | k=1 | k=2 |", "|---|---|---|---|---|---|---|"]
