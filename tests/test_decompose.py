@@ -165,3 +165,15 @@ def test_a_fridge_listed_inside_a_cabinet_is_not_enclosed():
     graph = RecipeDecomposer().decompose("make a salad with egg", scene)
     assert ("open_Fridge", "pickup_Egg") in graph.deps
     assert execute(graph, World.initial(scene)).unmet(graph.goal) == []
+
+
+def test_a_goal_that_slices_in_a_kitchen_without_a_knife_says_so(fp1):
+    """Not the planner's bare 'cannot reach Lettuce sliced': the missing knife is named."""
+    from heron.api import plan
+    from heron.scene import Scene
+
+    data = fp1.model_dump(mode="json", by_alias=True)
+    kept = [o for o in data["objects"] if o["type"] != "Knife"]
+    knifeless = Scene.model_validate({**data, "objects": kept})
+    with pytest.raises(DecompositionError, match=r"scene FloorPlan1 has no Knife .*slicing needs a Knife"):
+        plan("make a salad", knifeless, time_limit=2.0)

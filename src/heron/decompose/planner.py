@@ -723,6 +723,8 @@ def _check_scene(goal: GoalSpec, scene: Scene) -> None:
 
     names = [t for c in goal.conditions for t in (c.obj, c.target) if t and t[0].isupper()]
     liquids = set(data_table("goal_language.yaml")["liquids"].values())
+    if any(c.relation == "sliced" for c in goal.conditions) and not scene.has_type("Knife"):
+        names.append("Knife")  # slicing is done with the scene's Knife (world.py's rule)
     missing = sorted({t for t in names if not scene.has_type(t) and t not in liquids})
     if missing:
         needed = [t for t in dict.fromkeys(names) if t not in liquids]

@@ -176,10 +176,14 @@ def missing_message(scene: Scene, missing: list[str], needed: list[str], utteran
     try:
         chosen = plan_standins(scene, needed)
     except HeronError:
+        change = (
+            "a goal with nothing to slice (slicing needs a Knife)"
+            if missing[0] == "Knife"
+            else f"change the goal (e.g. 'without {missing[0].lower()}')"
+        )
         return (
             f"{head} and no stand-in for it; scene has: "
-            f"{closest_names(missing[0], scene.types(), limit=100)}. Choose another kitchen or change "
-            f"the goal (e.g. 'without {missing[0].lower()}')"
+            f"{closest_names(missing[0], scene.types(), limit=100)}. Choose another kitchen or {change}"
         )
     using = ", ".join(f"{old} as {new}" for new, old in chosen.items())
     return (
