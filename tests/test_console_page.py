@@ -263,3 +263,18 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
         assert blocked == [], f"the page asked for something outside the server: {blocked}"
     finally:
         context.close()
+
+
+def test_the_dishes_list_says_how_a_dish_the_kitchen_lacks_can_be_made():
+    """What GET /api/scenes/{name}/dishes serves: a goal phrase that reads as a dish, and for a
+    dish that needs stand-ins the kitchen variant a session accepts (checked by planning it)."""
+    from heron.api import plan
+    from heron.server.live import scene_dishes
+
+    entries = {e["dish"]: e for e in scene_dishes("FloorPlan1")}
+    baking = entries["baking"]
+    assert not baking["supported"] and baking["goal"] == "make cake"
+    assert baking["reason"].endswith("a session in FloorPlan1+standins uses them")
+    assert "heron plan" not in baking["reason"]
+    assert entries["salad"] == {"dish": "salad", "supported": True, "goal": "make salad"}
+    assert plan(baking["goal"], "FloorPlan1+standins", time_limit=2.0).schedule.has_solution

@@ -192,12 +192,17 @@ def scene_dishes(scene_name: str) -> list[dict]:
     out = []
     for dish, recipe in sorted(recipes().items()):
         names = [str(n) for n in recipe.get("names", [dish])] or [dish]
+        names = [n for n in names if not n.endswith("ing")] or names  # "make cake", not "make baking"
         entry: dict = {"dish": dish, "supported": False, "goal": f"make {names[0]}"}
         for name in names[:2]:
             try:
                 decompose(f"make {name}", scene)
             except HeronError as exc:
-                entry.setdefault("reason", str(exc))
+                reason = str(exc)
+                if "--standins" in reason:  # the CLI's advice; a session takes the kitchen's variant
+                    head = reason.split(": heron plan")[0]
+                    reason = f"{head}: a session in {scene_name}+standins uses them"
+                entry.setdefault("reason", reason)
                 continue
             entry.update(supported=True, goal=f"make {name}")
             entry.pop("reason", None)
