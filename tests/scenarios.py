@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 
-from heron.problem import Problem
+from heron.problem import Entry, Problem
 from tests.conftest import EXAMPLES
 
 HR = [{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}]
@@ -137,3 +137,19 @@ SCENARIOS = [
         "human is back only at 20, so d runs 20-21",
     ),
 ]
+
+
+def all_on_one_agent() -> tuple[Problem, list[Entry]]:
+    """Two agents that can do every task, 3 + 3 + 2 + 2 + 2 = 12 s of work, and a start with
+    everything on the human one after another (12 s). The optimum, by hand: 3 + 3 on one
+    agent and 2 + 2 + 2 on the other, 6 s, which is also the lower bound (12 s / 2 agents)."""
+    sizes = {"a": 3.0, "b": 3.0, "c": 2.0, "d": 2.0, "e": 2.0}
+    problem = _p(
+        agents=[{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}],
+        tasks=[{"id": t, "duration": {"human": d, "robot": d}} for t, d in sizes.items()],
+    )
+    start, t = [], 0.0
+    for task, d in sizes.items():
+        start.append(Entry(task=task, agent="human", start=t, end=t + d))
+        t += d
+    return problem, start

@@ -14,6 +14,7 @@ from heron.schedule.common import Clock, lower_bound, span_of
 from heron.schedule.greedy import greedy_entries
 from heron.schedule.lns import improve, neighbourhood
 from tests.exact_reference import exact_makespan
+from tests.scenarios import all_on_one_agent
 from tests.test_schedule_property import TOL, problems
 
 
@@ -23,20 +24,7 @@ def as_schedule(problem: Problem, entries: list[Entry]) -> Schedule:
 
 
 def test_five_tasks_all_on_one_agent_are_split_into_the_optimum_by_hand():
-    # Two agents, both can do every task; 3 + 3 + 2 + 2 + 2 = 12 s of work. The start has
-    # everything on the human one after another (12 s); the optimum is 3 + 3 on one agent
-    # and 2 + 2 + 2 on the other: 6 s, which is also the lower bound (12 s / 2 agents).
-    sizes = {"a": 3.0, "b": 3.0, "c": 2.0, "d": 2.0, "e": 2.0}
-    problem = Problem.model_validate(
-        {
-            "agents": [{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}],
-            "tasks": [{"id": t, "duration": {"human": d, "robot": d}} for t, d in sizes.items()],
-        }
-    )
-    start, t = [], 0.0
-    for task, d in sizes.items():
-        start.append(Entry(task=task, agent="human", start=t, end=t + d))
-        t += d
+    problem, start = all_on_one_agent()  # 12 s on the human; the optimum 6 s (by hand)
     assert span_of(problem, start) == 12.0
     found = improve(problem, start, 6.0, Clock(10.0), 5.0, seed=0)
     assert schedule_violations(problem, as_schedule(problem, found)) == []

@@ -12,7 +12,7 @@ from heron.schedule import tabu
 from heron.schedule.common import infeasibility_reason, lower_bound, span_of
 from heron.schedule.greedy import greedy_entries
 from tests.exact_reference import exact_makespan
-from tests.scenarios import SCENARIOS
+from tests.scenarios import SCENARIOS, all_on_one_agent
 from tests.test_schedule_property import TOL, problems
 
 
@@ -62,19 +62,7 @@ def test_every_bank_scenario_it_takes_is_valid_and_no_shorter_than_its_optimum()
 
 
 def test_five_tasks_on_one_agent_are_split_into_the_optimum_by_hand():
-    # 3 + 3 + 2 + 2 + 2 = 12 s all on the human; the optimum puts 3 + 3 on one agent and
-    # 2 + 2 + 2 on the other: 6 s (also the load bound, 12 s / 2 agents).
-    sizes = {"a": 3.0, "b": 3.0, "c": 2.0, "d": 2.0, "e": 2.0}
-    problem = Problem.model_validate(
-        {
-            "agents": [{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}],
-            "tasks": [{"id": t, "duration": {"human": d, "robot": d}} for t, d in sizes.items()],
-        }
-    )
-    start, t = [], 0.0
-    for task, d in sizes.items():
-        start.append(Entry(task=task, agent="human", start=t, end=t + d))
-        t += d
+    problem, start = all_on_one_agent()  # 12 s on the human; the optimum 6 s (by hand)
     assert span_of(problem, searched(problem, start)) == 6.0
 
 
