@@ -76,6 +76,16 @@ def test_a_replay_that_differs_names_what_differs(run_cli, tmp_path):
     assert "logged 1.5)" in err
 
 
+def test_a_log_and_an_export_given_to_the_wrong_replay_say_which_command(run_cli, tmp_path):
+    log, export = tmp_path / "run.jsonl", tmp_path / "thor.json"
+    assert run_cli("simulate", "make a salad", "--seed", "1", "--log", log)[0] == 0
+    assert run_cli("export", "make a salad", "--out", export)[0] == 0
+    code, out, err = run_cli("replay", export)
+    assert code == 2 and "AI2-THOR export, not an event log: play it with `heron replay-thor`" in err + out
+    code, out, err = run_cli("replay-thor", log, "--controller", "fake")
+    assert code == 2 and "event log, not an AI2-THOR export: re-run it with `heron replay`" in err + out
+
+
 def test_plan_explain_gives_reasons(run_cli):
     code, out, _ = run_cli("plan", "--graph", EXAMPLES / "salad_graph.json", "--explain")
     assert code == 0

@@ -385,6 +385,16 @@ def export_ai2thor(
     return export_stream(plan(goal, scene, team, work_area=work_area), scene)
 
 
+def _looks_like_event_log(path: str | Path) -> bool:
+    """Does the file start with an event log's header line (JSON Lines, `"type": "header"`)?"""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            first = f.readline(4096)
+    except OSError:
+        return False  # read_data_file says what is wrong with the path
+    return first.lstrip().startswith("{") and '"type": "header"' in first and first.rstrip().endswith("}")
+
+
 def replay_thor(export: str | Path | dict, controller: str = "ai2thor", speed: float = math.inf):
     """Replay an AI2-THOR export on a controller (`ai2thor`, or `fake` without Unity).
 
@@ -395,6 +405,10 @@ def replay_thor(export: str | Path | dict, controller: str = "ai2thor", speed: f
     from heron.io import read_data_file
 
     source = "the export" if isinstance(export, dict) else str(export)
+    if not isinstance(export, dict) and _looks_like_event_log(export):
+        raise HeronError(
+            f"{source} is a HERON event log, not an AI2-THOR export: re-run it with `heron replay`"
+        )
     data = check_export(export if isinstance(export, dict) else read_data_file(export), source)
     ctrl = open_controller(data, backend=controller)
     try:

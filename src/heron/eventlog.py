@@ -48,6 +48,8 @@ def read_log(path: str | Path) -> tuple[dict[str, Any], list[Event], dict[str, A
         text = read_text_file(path, "event log")
     except InputFileError as exc:
         raise EventError(str(exc)) from None
+    if '"format": "heron-ai2thor"' in text[:200]:
+        raise EventError(f"{where} is an AI2-THOR export, not an event log: play it with `heron replay-thor`")
     records = [(n, _record(where, n, line)) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
     if not records or records[0][1].get("type") != "header":
         raise EventError(f"{where}: not a HERON event log (no header line)")
