@@ -1,7 +1,8 @@
 """Every registered scheduler against an independent exact search on generated Problems.
 
 Problems have up to 6 tasks and 2-4 agents (humans and robots), with travel, unary
-resources, done and running tasks, `now` > 0 and agents available later than now.
+resources, done and running tasks, `now` > 0, agents available later than now, and
+tasks that take no time (on every agent, or on some; chains of them start together).
 For every scheduler: the schedule is valid (`solve` validates), never shorter than the
 optimum, OPTIMAL only at the optimum, the lower bound never above the optimum, and
 INFEASIBLE only when no schedule exists. And cpsat's OPTIMAL is the optimum of its whole
@@ -38,7 +39,9 @@ def problems(draw: st.DrawFn) -> Problem:
     tasks = []
     for i in range(n):
         able = draw(st.lists(st.sampled_from(ids), min_size=1, max_size=len(ids), unique=True))
-        task: dict = {"id": f"t{i}", "duration": {a: draw(tenths) for a in able}}
+        instant = draw(st.integers(0, 3)) == 0  # a task that takes no time (a check, a signal)
+        seconds = st.just(0.0) if instant else st.one_of(tenths, tenths, tenths, st.just(0.0))
+        task: dict = {"id": f"t{i}", "duration": {a: draw(seconds) for a in able}}
         loc = draw(
             st.one_of(st.none(), st.sampled_from(LOCATIONS), st.tuples(*[st.sampled_from(LOCATIONS)] * 2))
         )
@@ -69,7 +72,8 @@ def problems(draw: st.DrawFn) -> Problem:
         if free:
             agent = draw(st.sampled_from(free))
             busy.add(agent)
-            running.append({"task": t["id"], "agent": agent, "remaining": draw(tenths) / 2})
+            left = draw(st.one_of(tenths, tenths, st.just(0.0)))
+            running.append({"task": t["id"], "agent": agent, "remaining": left / 2})
     available_from: dict[str, float | None] = {}
     for a in ids:
         choice = draw(st.integers(0, 5))

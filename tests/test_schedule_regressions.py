@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 import pytest
 
-from heron.problem import Problem, load_problem
+from heron.problem import Entry, Problem, Schedule, load_problem, schedule_violations
 from heron.schedule import solve, solver_names
 from heron.schedule.common import lower_bound
 from heron.schedule.cpsat import MAX_CIRCUIT_TASKS
@@ -319,3 +320,212 @@ def test_the_capped_first_solve_keeps_the_objective(name, monkeypatch):
     plain = solve(p, "cpsat", time_limit=10)
     assert capped.status == plain.status == "OPTIMAL"
     assert objective(p, capped) == objective(p, plain)
+
+
+# Tasks that take no time. "z" and "a" are instant, z before a, then b: read back by start
+# and task id, a came before z on its agent, which the validator refused (cpsat, greedy,
+# fifo) and the MILP's re-timing turned into a cycle. b on the robot (4 s) beside c on the
+# human (3 s): 4 s; b on the human and c on the robot: 5 s; both on the human: 6 s.
+INSTANT_CHAIN = {
+    "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+    "tasks": [
+        {"id": "z", "duration": {"h": 0, "r": 0}},
+        {"id": "a", "duration": {"h": 0, "r": 0}},
+        {"id": "b", "duration": {"h": 3, "r": 4}},
+        {"id": "c", "duration": {"h": 3, "r": 5}},
+    ],
+    "deps": [["z", "a"], ["a", "b"]],
+}
+
+
+@pytest.mark.parametrize("solver", solver_names())
+def test_instant_tasks_in_a_chain(solver):
+    p = Problem.model_validate(INSTANT_CHAIN)
+    assert exact_makespan(p) == pytest.approx(4.0)
+    check(p, 4.0, solver, solver in EXACT)
+
+
+@pytest.mark.parametrize("solver", solver_names())
+def test_instant_tasks_in_a_chain_from_the_command_line(solver, run_cli, tmp_path):
+    path = tmp_path / "instant.json"
+    path.write_text(Problem.model_validate(INSTANT_CHAIN).to_json())
+    code, out, err = run_cli("solve", path, "--solver", solver, "--json")
+    assert code == 0, err
+    schedule = Schedule.model_validate(json.loads(out))
+    assert schedule_violations(load_problem(path), schedule) == []
+    assert schedule.makespan >= 4.0 - 1e-3
+    assert schedule.status == "FEASIBLE" or schedule.makespan == pytest.approx(4.0)
+
+
+# Variants, each optimum by hand (and by the exact search).
+INSTANT_CASES = {
+    # One robot: three instant tasks in a chain against the order of their ids, then 5 s.
+    "chain_on_one_agent": (
+        {
+            "agents": [{"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "c1", "duration": {"r": 0}},
+                {"id": "c2", "duration": {"r": 0}},
+                {"id": "c3", "duration": {"r": 0}},
+                {"id": "b", "duration": {"r": 5}},
+            ],
+            "deps": [["c3", "c2"], ["c2", "c1"], ["c1", "b"]],
+        },
+        5.0,
+    ),
+    # The chain crosses agents at one instant: y (human) after a (robot) after z (human),
+    # then 2 s on the human; the human's z and y at 0 are ordered through the robot's a.
+    "chain_across_agents": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "y", "duration": {"h": 0}},
+                {"id": "a", "duration": {"r": 0}},
+                {"id": "z", "duration": {"h": 0}},
+                {"id": "b", "duration": {"h": 2}},
+            ],
+            "deps": [["z", "a"], ["a", "y"], ["y", "b"]],
+        },
+        2.0,
+    ),
+    # After w (2 s, human) the robot does n (no place) and p (at P0, 1 s from its start)
+    # at 2: the drive to P0 comes first, then p, then n; n first would leave p at 3.
+    "travel_decides_the_order_at_one_instant": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "w", "duration": {"h": 2}},
+                {"id": "n", "duration": {"r": 0}},
+                {"id": "p", "duration": {"r": 0}, "location": "P0"},
+            ],
+            "deps": [["w", "n"], ["w", "p"]],
+            "travel": {"r": {"from_start": {"P0": 1.0}}},
+        },
+        2.0,
+    ),
+    # A chain of instants on a robot with travel: q at P0 (1 s from its start), s with no
+    # place (which, as any such task, leaves the robot timed from its start pose), then t
+    # at P1 (5 s from the start): 1 + 5 = 6 (u, instant too, fits anywhere). CP-SAT's
+    # circuit once took q, t, u, s, all but q at 2: equal times hid that s -> t was taken
+    # the wrong way round.
+    "instant_chain_on_a_robot_with_travel": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "u", "duration": {"r": 0}},
+                {"id": "t", "duration": {"r": 0}, "location": "P1"},
+                {"id": "s", "duration": {"r": 0}},
+                {"id": "q", "duration": {"r": 0}, "location": "P0"},
+                {"id": "w", "duration": {"h": 1}},
+            ],
+            "deps": [["q", "s"], ["s", "t"]],
+            "travel": {"r": {"from_start": {"P0": 1.0, "P1": 5.0}, "between": [["P0", "P1", 1.0]]}},
+        },
+        6.0,
+    ),
+    # The human's running task (3 s left) holds it: the instant z waits for it, then the
+    # robot's c (4 s): 7. Before the running task (at now) it would give 4.
+    "instant_after_a_running_task": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "b", "duration": {"h": 5}},
+                {"id": "z", "duration": {"h": 0}},
+                {"id": "c", "duration": {"r": 4}},
+            ],
+            "deps": [["z", "c"]],
+            "running": [{"task": "b", "agent": "h", "remaining": 3}],
+        },
+        7.0,
+    ),
+    # A running task with no time left of its own but 0.25 s to go: the instant B after it.
+    "instant_beside_a_running_instant": (
+        {
+            "agents": [{"id": "h", "kind": "human"}],
+            "tasks": [{"id": "A", "duration": {"h": 0}}, {"id": "B", "duration": {"h": 0}}],
+            "running": [{"task": "A", "agent": "h", "remaining": 0.25}],
+        },
+        0.25,
+    ),
+    # The human's running b holds the Stove for 5 s more: the robot's instant z on the
+    # Stove waits for it, then c (4 s): 9.
+    "instant_on_a_resource_after_a_running_holder": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "b", "duration": {"h": 6}, "resources": ["Stove"]},
+                {"id": "z", "duration": {"r": 0}, "resources": ["Stove"]},
+                {"id": "c", "duration": {"r": 4}},
+            ],
+            "deps": [["z", "c"]],
+            "running": [{"task": "b", "agent": "h", "remaining": 5}],
+        },
+        9.0,
+    ),
+    # Instant checks on the Knife between two 3 s knife tasks, on two agents, with travel:
+    # k1 (human, P0), then the robot's instant q on the Knife at P1 (2 s from its start),
+    # then k2 (robot, P1): 3 + 3 = 6.
+    "instants_with_travel_and_a_resource_on_several_agents": (
+        {
+            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+            "tasks": [
+                {"id": "k2", "duration": {"r": 3}, "location": "P1", "resources": ["Knife"]},
+                {"id": "q", "duration": {"r": 0, "h": 0}, "location": "P1", "resources": ["Knife"]},
+                {"id": "k1", "duration": {"h": 3}, "location": "P0", "resources": ["Knife"]},
+            ],
+            "deps": [["k1", "q"], ["q", "k2"]],
+            "travel": {"r": {"from_start": {"P1": 2.0}}, "h": {"between": [["P0", "P1", 4.0]]}},
+        },
+        6.0,
+    ),
+}
+
+
+@pytest.mark.parametrize("solver", solver_names())
+@pytest.mark.parametrize("case", list(INSTANT_CASES))
+def test_instant_task_variants(case, solver):
+    data, optimum = INSTANT_CASES[case]
+    p = Problem.model_validate(data)
+    assert exact_makespan(p) == pytest.approx(optimum)
+    check(p, optimum, solver, solver in EXACT and not p.travel)
+
+
+def test_the_validator_orders_tasks_at_one_instant_by_dependencies_and_travel():
+    p = Problem.model_validate(INSTANT_CASES["travel_decides_the_order_at_one_instant"][0])
+    entries = [
+        Entry(task="w", agent="h", start=0, end=2),
+        Entry(task="n", agent="r", start=2, end=2),
+        Entry(task="p", agent="r", start=2, end=2, travel=1.0),
+    ]
+    schedule = Schedule(status="FEASIBLE", solver="hand", makespan=2.0, entries=tuple(entries))
+    assert schedule_violations(p, schedule) == []  # p (with its drive) first, then n
+    chain = Problem.model_validate(INSTANT_CASES["chain_on_one_agent"][0])
+    entries = [Entry(task=t, agent="r", start=0, end=0) for t in ("c1", "c2", "c3")]
+    entries.append(Entry(task="b", agent="r", start=0, end=5))
+    schedule = Schedule(status="FEASIBLE", solver="hand", makespan=5.0, entries=tuple(entries))
+    assert schedule_violations(chain, schedule) == []  # c3, c2, c1, then b: by the dependencies
+    one = Problem.model_validate(
+        {
+            "agents": [{"id": "r", "kind": "robot"}],
+            "tasks": [{"id": "b", "duration": {"r": 5}}, {"id": "z", "duration": {"r": 0}}],
+        }
+    )
+    for at, valid in ((0.0, True), (2.0, False), (5.0, True)):  # an instant inside b is refused
+        entries = [Entry(task="b", agent="r", start=0, end=5), Entry(task="z", agent="r", start=at, end=at)]
+        schedule = Schedule(status="FEASIBLE", solver="hand", makespan=5.0, entries=tuple(entries))
+        assert (schedule_violations(one, schedule) == []) is valid
+
+
+@pytest.mark.parametrize("solver", ["cpsat", "greedy", "fifo", "capability", "layered-lp"])
+def test_instant_tasks_in_a_medium_problem(solver):
+    # 60 tasks on 5 agents (cpsat's list-schedule climb, tabu search and LNS), every
+    # fourth task instant: the schedule is valid (solve validates) and within its bound.
+    base = random_problem(60, 2, 3, seed=17)
+    tasks = [
+        t.replace(duration=dict.fromkeys(t.duration, 0.0)) if i % 4 == 0 else t
+        for i, t in enumerate(base.tasks)
+    ]
+    p = base.replace(tasks=tasks)
+    s = solve(p, solver, time_limit=2)
+    assert s.has_solution
+    assert s.lower_bound <= s.makespan + 1e-3

@@ -113,8 +113,7 @@ def test_instant_tasks_at_one_time_keep_their_dependency_order():
         Entry(task="b", agent="h", start=0, end=3),
         Entry(task="c", agent="h", start=3, end=6),
     ]
-    # (the validator orders an agent's tasks at one time by id, so it is not asked here)
-    found = {e.task: e for e in tabu.improve(problem, start, 0.0, None, None, 0, 50)}
+    found = {e.task: e for e in searched(problem, start, iterations=50)}  # valid, by the validator too
     assert found["z"].end <= found["a"].start and found["a"].end <= found["b"].start
     assert {found["b"].agent, found["c"].agent} == {"h", "r"}
     assert span_of(problem, list(found.values())) == 4.0  # b on the robot, c on the human

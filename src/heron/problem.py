@@ -6,8 +6,10 @@ so `heron solve problem.json` schedules any instance. Times are seconds.
 
 from __future__ import annotations
 
+import heapq
 import itertools
 import json
+from collections.abc import Iterable, Iterator
 from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
@@ -294,6 +296,14 @@ class Problem(Frozen):
             return None
         return max(self.now, self.available_from.get(agent) or 0.0)
 
+    def find_running(self, task_id: str) -> RunningTask | None:
+        """The running task `task_id`, or None when it is not running."""
+        return self._running_by_task.get(task_id)
+
+    @cached_property
+    def _running_by_task(self) -> dict[str, RunningTask]:
+        return {r.task: r for r in self.running}
+
     def running_on(self, agent: str) -> RunningTask | None:
         """The running task that holds `agent` (a released process does not)."""
         return next((r for r in self.running if r.agent == agent and not r.released), None)
@@ -380,6 +390,152 @@ class Schedule(Frozen):
         return json.dumps(self.to_dict(), indent=2)
 
 
+def dispatch_order(problem: Problem, entries: Iterable[Entry]) -> list[Entry]:
+    """`entries` in the order their agents take them up: running tasks first, then by
+    start, then by when the agent is free again, ties in the order of the dependencies.
+
+    Tasks that take no time (or none of their agent's time) can start together on one
+    agent, even in a chain (z -> a, both 0 s, then b): by start alone, or by start and
+    task id, a would come before z. This is a topological order of the dependencies
+    among `entries` (Kahn's, taking the smallest key first; the problem's task order
+    breaks the last ties), so an order built from it never has a cycle, and for a valid
+    schedule it is sorted by start.
+    """
+    entries = list(entries)
+    running = {r.task for r in problem.running}
+    position = {t.id: i for i, t in enumerate(problem.tasks)}
+    by_task = {e.task: e for e in entries}
+
+    def key(e: Entry) -> tuple[bool, float, float, int]:
+        free = problem.released_at(e.task, e.agent, e.start) if e.task in position else e.end
+        return (e.task not in running, round(e.start, 6), round(free, 6), position.get(e.task, -1))
+
+    preds: dict[str, int] = dict.fromkeys(by_task, 0)
+    succs: dict[str, list[str]] = {t: [] for t in by_task}
+    for a, b in problem.deps:
+        if a in by_task and b in by_task:
+            preds[b] += 1
+            succs[a].append(b)
+    heap = [(key(by_task[t]), n, t) for n, t in enumerate(by_task) if preds[t] == 0]
+    heapq.heapify(heap)
+    out: list[Entry] = []
+    while heap:
+        tid = heapq.heappop(heap)[2]
+        out.append(by_task[tid])
+        for s in succs[tid]:
+            preds[s] -= 1
+            if preds[s] == 0:
+                heapq.heappush(heap, (key(by_task[s]), len(out), s))
+    return out
+
+
+def agent_sequences(
+    problem: Problem, entries: Iterable[Entry], recorded: bool = True
+) -> dict[str, list[Entry]]:
+    """Each agent's entries in an order it can take them up in (released processes left out).
+
+    By `dispatch_order`, except where tasks start together on one agent: the schedule
+    does not say in which order the agent does them, and travel may allow only some
+    orders (a robot that drives 0.1 s to P0 for an instant task there, then does one
+    with no place: the drive comes first). Such ties are then ordered by a search for an
+    order that breaks no rule of `_sequence_rules` with the entries' travel (`recorded`),
+    or with the travel the order needs (`recorded=False`, for filling the travel in);
+    dependencies between tied tasks (also through other agents) keep their order.
+    Found none (in `SEARCH_STEPS` x tasks): the dispatch order, whose faults the
+    validator then names.
+    """
+    released = {r.task for r in problem.running if r.released}
+    out: dict[str, list[Entry]] = {}
+    for e in dispatch_order(problem, entries):
+        if e.task not in released:
+            out.setdefault(e.agent, []).append(e)
+    closure: dict[str, set[str]] | None = None
+    for agent, seq in out.items():
+        if _fits_all(problem, agent, seq, recorded):
+            continue
+        if closure is None:
+            closure = problem.open_dag().descendants()
+        found = _search_ties(problem, agent, seq, recorded, closure)
+        if found is not None:
+            out[agent] = found
+    return out
+
+
+#: Steps of the search for an order of tied tasks, per task of the agent.
+SEARCH_STEPS = 20
+
+_State = tuple[str | None, float | None]  # the agent's location and when it is free
+
+
+def _step(problem: Problem, agent: str, state: _State, e: Entry, recorded: bool) -> _State | None:
+    """The agent's state after `e`, or None when `e` breaks a sequence rule after `state`."""
+    tol = TIME_TOLERANCE
+    task = problem.task(e.task)
+    if problem.find_running(e.task) is None:
+        need = problem.travel_time(agent, state[0], task.start_location)
+        travel = e.travel if recorded else need
+        if travel + tol < need or (state[1] is not None and state[1] + travel > e.start + tol):
+            return None
+        ready = problem.ready_time(agent)
+        if ready is not None and e.start - travel < ready - tol:
+            return None
+    return task.end_location, problem.released_at(e.task, agent, e.start)
+
+
+def _fits_all(problem: Problem, agent: str, seq: list[Entry], recorded: bool) -> bool:
+    state: _State | None = (None, None)
+    for e in seq:
+        if state is None:
+            return False
+        state = _step(problem, agent, state, e, recorded)
+    return state is not None
+
+
+def _search_ties(
+    problem: Problem, agent: str, seq: list[Entry], recorded: bool, closure: dict[str, set[str]]
+) -> list[Entry] | None:
+    """An order of `seq` (sorted by start) that breaks no sequence rule, reordering only
+    entries with equal starts (depth-first, the given order first, across the groups)."""
+    groups: list[list[Entry]] = []
+    for e in seq:
+        running = problem.find_running(e.task) is not None
+        if groups and not running and round(groups[-1][0].start, 6) == round(e.start, 6):
+            groups[-1].append(e)
+        else:
+            groups.append([e])
+    steps = [SEARCH_STEPS * len(seq)]
+
+    def orders(group: list[Entry], state: _State) -> Iterator[tuple[list[Entry], _State]]:
+        if not group:
+            yield [], state
+            return
+        for i, e in enumerate(group):
+            if steps[0] <= 0:
+                return
+            steps[0] -= 1
+            rest = group[:i] + group[i + 1 :]
+            if any(e.task in closure.get(o.task, ()) for o in rest):  # a tied predecessor first
+                continue
+            after = _step(problem, agent, state, e, recorded)
+            if after is not None:
+                for tail, end in orders(rest, after):
+                    yield [e, *tail], end
+
+    chosen: list[list[Entry]] = []
+    stack = [orders(groups[0], (None, None))]
+    while stack:
+        found = next(stack[-1], None)
+        if found is None:
+            stack.pop()
+            continue
+        del chosen[len(stack) - 1 :]
+        chosen.append(found[0])
+        if len(stack) == len(groups):
+            return [e for group in chosen for e in group]
+        stack.append(orders(groups[len(stack)], found[1]))
+    return None
+
+
 def schedule_violations(problem: Problem, schedule: Schedule) -> list[str]:
     """Every rule of `problem` that `schedule` breaks, as readable sentences."""
     if not schedule.has_solution:
@@ -394,13 +550,7 @@ def schedule_violations(problem: Problem, schedule: Schedule) -> list[str]:
                 f"dependency {a!r} -> {b!r} broken: {a} ends at {entries[a].end:.3f} s, "
                 f"{b} starts at {entries[b].start:.3f} s"
             )
-    released = {r.task for r in problem.running if r.released}  # processes hold no agent
-    running = {r.task for r in problem.running}
-    for agent, seq in schedule.by_agent().items():
-        mine = [e for e in seq if e.task in entries and e.task not in released]
-        # the running task first: a task may start at `now` on its agent when what is
-        # left of the running one runs on its own (the order by start alone put it second)
-        mine.sort(key=lambda e: e.task not in running)
+    for agent, mine in agent_sequences(problem, entries.values()).items():
         out += _sequence_rules(problem, agent, mine)
     out += _resource_rules(problem, entries)
     if entries:
@@ -487,7 +637,8 @@ def _resource_rules(problem: Problem, entries: dict[str, Entry]) -> list[str]:
             holders.setdefault(res, []).append(e)
     out = []
     for res, seq in holders.items():
-        seq.sort(key=lambda e: e.start)
+        # an instant task before one that starts with it, but after a running one (begun before now)
+        seq.sort(key=lambda e: (problem.find_running(e.task) is None, e.start, e.end))
         for p, n in itertools.pairwise(seq):
             if p.end > n.start + TIME_TOLERANCE:
                 out.append(f"resource {res!r} is used by {p.task!r} and {n.task!r} at once")

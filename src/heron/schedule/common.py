@@ -7,7 +7,7 @@ import time
 from typing import Any, Literal
 
 from heron.dag import Dag
-from heron.problem import Entry, Problem, Schedule
+from heron.problem import Entry, Problem, Schedule, agent_sequences, dispatch_order
 
 
 class Clock:
@@ -389,22 +389,20 @@ def heads_and_tails(problem: Problem) -> tuple[dict[str, float], dict[str, float
 
 
 def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
-    """Fill each entry's `travel` from the agent's previous task (or its start pose)."""
+    """Fill each entry's `travel` from the agent's previous task (or its start pose), in
+    an order the times allow (`agent_sequences`: tasks that start together may need one)."""
     out: list[Entry] = []
-    by_agent: dict[str, list[Entry]] = {}
-    for e in sorted(entries, key=lambda e: (e.start, e.end, e.task)):
-        by_agent.setdefault(e.agent, []).append(e)
     running = {r.task for r in problem.running}
     released = {r.task for r in problem.running if r.released}  # processes hold no agent
-    for agent, seq in by_agent.items():
+    out += [e if e.travel == 0 else e.replace(travel=0.0) for e in entries if e.task in released]
+    for agent, seq in agent_sequences(problem, entries, recorded=False).items():
         prev: str | None = None
         for e in seq:
             task = problem.task(e.task)
             trip = 0.0 if e.task in running else problem.travel_time(agent, prev, task.start_location)
             travel = round(trip, 3)
             out.append(e if e.travel == travel else e.replace(travel=travel))  # a copy only if it changes
-            if e.task not in released:
-                prev = task.end_location
+            prev = task.end_location
     return out
 
 
@@ -440,7 +438,7 @@ def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
     travel-blind schedule into one that is valid under the problem's travel times.
     """
     running = {r.task: r for r in problem.running}
-    order = sorted(entries, key=lambda e: (e.task not in running, e.start, e.end, e.task))
+    order = dispatch_order(problem, entries)  # a topological order: the kept orders make no cycle
     agent_of = {e.task: e.agent for e in order}
     g, prev_on_agent = _kept_order(problem, order)
     deps = set(problem.deps)

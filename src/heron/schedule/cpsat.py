@@ -602,6 +602,7 @@ class _Model:
         for a, b in problem.open_deps():
             m.add(self.end[a] <= self.start[b])
         self._add_travel(self.ready)
+        self._add_instants()
         self._rank_pauses(pauses)
         self.makespan_low = max(now, ms(lb) - 1)
         self.makespan = m.new_int_var(self.makespan_low, horizon, "makespan")
@@ -680,6 +681,48 @@ class _Model:
         for intervals in (*per_agent.values(), *per_resource.values()):
             if len(intervals) > 1:
                 self.model.add_no_overlap(intervals)
+
+    def _add_instants(self) -> None:
+        """An instant (a task that takes no time, or none of its agent's) is not inside
+        another task of its agent or of one of its resources: it is at that task's start
+        or end, or outside (after a running task, which began before now). CP-SAT's
+        no-overlap lets a size-0 interval sit anywhere, so each such pair gets its own
+        disjunction (an agent with a circuit orders its tasks already)."""
+        p, m = self.problem, self.model
+        closure: dict[str, set[str]] | None = None
+        holders: dict[str, list[str]] = {}
+        for task in p.open_tasks():
+            for res in task.resources:
+                holders.setdefault(res, []).append(task.id)
+        for (z, agent), held in list(self.held.items()):
+            instant_on_agent = held == 0 and agent not in self.chains
+            instant_on_resource = self.dur[z, agent] == 0 and bool(p.task(z).resources)
+            if not (instant_on_agent or instant_on_resource):
+                continue
+            if closure is None:
+                closure = p.open_dag().descendants()
+            pairs: list[tuple[str, Any, list[Any]]] = []  # other task, when it frees, condition
+            if instant_on_agent:
+                for b in self.task_ids:
+                    if b != z and self.held.get((b, agent), 0) > 0:
+                        pairs.append((b, self.start[b] + self.held[b, agent], [self._lit(b, agent)]))
+            if instant_on_resource:
+                shared = {b for res in p.task(z).resources for b in holders[res] if b != z}
+                pairs += [(b, self.end[b], []) for b in sorted(shared, key=self.task_ids.index)]
+            for b, free, cond in pairs:
+                if b in closure[z] or z in closure[b]:  # the dependencies order them
+                    continue
+                when = [lit for lit in (self._lit(z, agent), *cond) if lit is not None]
+                if b in self.running:  # it started before now: an instant at now comes after it
+                    m.add(self.start[z] >= free).only_enforce_if(when)
+                    continue
+                before = m.new_bool_var(f"instant[{z},{b},{agent}]")
+                m.add(self.start[z] <= self.start[b]).only_enforce_if([*when, before])
+                m.add(self.start[z] >= free).only_enforce_if([*when, before.negated()])
+
+    def _lit(self, tid: str, agent: str) -> Any:
+        """The literal "`agent` does `tid`", or None when nobody else can (always true)."""
+        return self.x[tid, agent] if len(self.options[tid]) > 1 else None
 
     def _add_options(self, task: ProblemTask) -> dict[str, cp_model.IntervalVar]:
         """`task`'s interval per capable agent, its literals, durations, held times and end.
@@ -867,7 +910,27 @@ class _Model:
                     if a in running:  # the move after a running task waits for the agent's ready time
                         m.add(self.start[b] >= ready[agent] + gap).only_enforce_if(lit)
             m.add_circuit(arcs)
+            self._rank_instants(agent, mine, closure)
             self._add_reach_overlap(agent, mine, closure)
+
+    def _rank_instants(self, agent: str, mine: list[str], closure: dict[str, set[str]]) -> None:
+        """The circuit's order keeps the dependencies also among tasks at one instant: with
+        instants, a chain u -> ... -> v (maybe through other agents) can end at u's start,
+        and arcs of equal times could put v before u, timing travel in an order the
+        dependencies forbid. A rank that grows along the circuit, smaller at u than at v."""
+        instants = [u for u in mine if self.dur[u, agent] == 0 and closure[u] & set(mine)]
+        if not instants:
+            return
+        m = self.model
+        rank = {t: m.new_int_var(0, len(mine), f"order[{agent},{t}]") for t in mine}
+        for a, b, lit in self.chains[agent]:
+            if a is not None and b is not None:
+                m.add(rank[b] >= rank[a] + 1).only_enforce_if(lit)
+        for u in instants:
+            for v in mine:
+                if v in closure[u]:
+                    when = [lit for lit in (self._lit(u, agent), self._lit(v, agent)) if lit is not None]
+                    m.add(rank[u] < rank[v]).only_enforce_if(when)
 
     def _add_reach_overlap(self, agent: str, mine: list[str], closure: dict[str, set[str]]) -> None:
         """Redundant: `agent`'s tasks, each begun by the shortest trip that can lead to it,

@@ -55,9 +55,14 @@ def _add_resource_disjunctions(
     for task in problem.open_tasks():
         for res in task.resources:
             holders.setdefault(res, []).append(task.id)
+    running = {r.task for r in problem.running}
     for res, users in holders.items():
         for n, i in enumerate(users):
             for j in users[n + 1 :]:
+                if i in running or j in running:  # it began before now: the other one after it
+                    first, then = (i, j) if i in running else (j, i)
+                    h.addConstr(s[then] - c[first] >= 0)
+                    continue
                 y = h.addBinary(name=f"r[{i},{j},{res}]")
                 h.addConstr(s[i] - c[j] + big_m * (1 - y) >= 0)
                 h.addConstr(s[j] - c[i] + big_m * y >= 0)
@@ -102,7 +107,11 @@ class MilpScheduler:
             chosen.append(Entry(task=tid, agent=agent, start=h.val(s[tid]), end=h.val(c[tid])))
         entries = retime(problem, chosen)
         makespan = span_of(problem, entries)
-        proven = status == highspy.HighsModelStatus.kOptimal and not any(problem.has_travel(a) for a in ready)
+        proven = (
+            status == highspy.HighsModelStatus.kOptimal
+            and not any(problem.has_travel(a) for a in ready)
+            and makespan <= h.val(c["Cmax"]) + 1e-3  # re-timing kept the model's optimum
+        )
         lb = lower_bound(problem)
         return Schedule(
             status="OPTIMAL" if proven else "FEASIBLE",
@@ -153,7 +162,13 @@ def _model(
     for a, b in problem.open_deps():
         h.addConstr(s[b] - c[a] >= 0)
     for agent in ready:
-        _add_agent_disjunctions(h, [t.id for t in tasks if (t.id, agent) in x], agent, x, s, c, big_m)
+        mine = [t.id for t in tasks if (t.id, agent) in x]
+        run = problem.running_on(agent)
+        if run is not None:  # its running task first (an instant task at now after it too)
+            for i in (t for t in mine if t != run.task):
+                h.addConstr(s[i] - c[run.task] + big_m * (1 - x[i, agent]) >= 0)
+            mine.remove(run.task)
+        _add_agent_disjunctions(h, mine, agent, x, s, c, big_m)
         if ready[agent] > 0:
             for i in (t.id for t in tasks if (t.id, agent) in x and t.id not in running):
                 h.addConstr(s[i] - ready[agent] + big_m * (1 - x[i, agent]) >= 0)
