@@ -100,3 +100,11 @@ def test_critical_path_by_hand():
     )
     assert math.isclose(length, 10.0)
     assert path == ["b", "c", "d"]
+
+
+def test_a_lower_case_object_suggests_the_type_it_means():
+    with pytest.raises(TaskError, match=r"did you mean 'put_Tomato_in_Bowl'\?"):
+        SubTask.parse("put_tomato_in_bowl")
+    with pytest.raises(TaskError) as err:
+        SubTask.parse("pickup_spork")
+    assert "did you mean" not in str(err.value)

@@ -117,7 +117,8 @@ def _human_running(problem: Problem, graph: TaskGraph, task_name: str) -> Proble
     tid = SubTask.parse(task_name).id
     if tid not in graph.ids():
         raise ProblemError(
-            f"--human-doing {task_name!r} is not a sub-task of the plan; plan has: {', '.join(graph.ids())}"
+            f"--human-doing {task_name!r} is not a sub-task of the plan; closest: "
+            f"{closest_names(task_name, list(graph.ids()))}"
         )
     humans = [a.id for a in problem.agents if a.kind == "human"]
     if not humans:

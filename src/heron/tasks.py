@@ -120,9 +120,15 @@ class SubTask(Frozen):
             obj = rest[0]
         for part in (obj, target):
             if part is not None and not (part[:1].isupper() and part.isalpha()):
+                from heron.data_tables import data_table  # only when a name is wrong
+
+                types = {t.lower(): t for t in data_table("object_types.json")["types"]}
+                words = name.split("_")
+                fixed = "_".join(types.get(w.lower(), w) if w in (obj, target) else w for w in words)
+                hint = f"; did you mean {fixed!r}?" if part.lower() in types else ""
                 raise TaskError(
                     f"sub-task {name!r}: {part!r} is not an AI2-THOR object type "
-                    "(CamelCase letters, e.g. Tomato, StoveBurner)"
+                    f"(CamelCase letters, e.g. Tomato, StoveBurner){hint}"
                 )
         return cls(verb=verb, obj=obj, target=target, index=index)
 
