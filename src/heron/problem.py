@@ -310,7 +310,7 @@ class Problem(Frozen):
 
     def released_at(self, task: str, agent: str, start: float) -> float:
         """When `agent`, doing `task` from `start`, is free again (attended part over)."""
-        run = next((r for r in self.running if r.task == task), None)
+        run = self.find_running(task)
         if run is not None:
             attended = 0.0 if run.released else max(0.0, run.remaining - self.task(task).unattended)
             return self.now + attended
@@ -410,6 +410,10 @@ def dispatch_order(problem: Problem, entries: Iterable[Entry]) -> list[Entry]:
         free = problem.released_at(e.task, e.agent, e.start) if e.task in position else e.end
         return (e.task not in running, round(e.start, 6), round(free, 6), position.get(e.task, -1))
 
+    order = sorted(entries, key=key)  # for a valid schedule already a topological order
+    at = {e.task: i for i, e in enumerate(order)}
+    if all(at[a] < at[b] for a, b in problem.deps if a in at and b in at):
+        return order  # what Kahn's below would give, in a third of the time
     preds: dict[str, int] = dict.fromkeys(by_task, 0)
     succs: dict[str, list[str]] = {t: [] for t in by_task}
     for a, b in problem.deps:
@@ -451,7 +455,7 @@ def agent_sequences(
             out.setdefault(e.agent, []).append(e)
     closure: dict[str, set[str]] | None = None
     for agent, seq in out.items():
-        if _fits_all(problem, agent, seq, recorded):
+        if not _has_ties(seq) or _fits_all(problem, agent, seq, recorded):
             continue
         if closure is None:
             closure = problem.open_dag().descendants()
@@ -480,6 +484,11 @@ def _step(problem: Problem, agent: str, state: _State, e: Entry, recorded: bool)
         if ready is not None and e.start - travel < ready - tol:
             return None
     return task.end_location, problem.released_at(e.task, agent, e.start)
+
+
+def _has_ties(seq: list[Entry]) -> bool:
+    """Whether two of an agent's entries start together (only then is there an order to find)."""
+    return any(round(a.start, 6) == round(b.start, 6) for a, b in itertools.pairwise(seq))
 
 
 def _fits_all(problem: Problem, agent: str, seq: list[Entry], recorded: bool) -> bool:
