@@ -153,3 +153,31 @@ def all_on_one_agent() -> tuple[Problem, list[Entry]]:
         start.append(Entry(task=task, agent="human", start=t, end=t + d))
         t += d
     return problem, start
+
+
+#: Tasks that take no time: "z" and "a" are instant, z before a, then b. b on the robot
+#: (4 s) beside c on the human (3 s): 4 s; b on the human and c on the robot: 5 s; both on
+#: the human: 6 s. The optimum, by hand: 4 s.
+INSTANT_CHAIN = {
+    "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
+    "tasks": [
+        {"id": "z", "duration": {"h": 0, "r": 0}},
+        {"id": "a", "duration": {"h": 0, "r": 0}},
+        {"id": "b", "duration": {"h": 3, "r": 4}},
+        {"id": "c", "duration": {"h": 3, "r": 5}},
+    ],
+    "deps": [["z", "a"], ["a", "b"]],
+}
+
+
+def two_and_two(tasks: int, deps: list[list[str]]) -> Problem:
+    """A 2-human, 2-robot team and `tasks` tasks t0, t1, ... of 1-5 s that differ by agent."""
+    agents = ["h1", "h2", "r1", "r2"]
+    return _p(
+        agents=[{"id": a, "kind": "human" if a[0] == "h" else "robot"} for a in agents],
+        tasks=[
+            {"id": f"t{i}", "duration": {a: 1.0 + (i * 7 + k * 3) % 5 for k, a in enumerate(agents)}}
+            for i in range(tasks)
+        ],
+        deps=deps,
+    )

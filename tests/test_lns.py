@@ -14,7 +14,7 @@ from heron.schedule.common import Clock, lower_bound, span_of
 from heron.schedule.greedy import greedy_entries
 from heron.schedule.lns import improve, neighbourhood
 from tests.exact_reference import exact_makespan
-from tests.scenarios import all_on_one_agent
+from tests.scenarios import all_on_one_agent, two_and_two
 from tests.test_schedule_property import TOL, problems
 
 
@@ -57,17 +57,7 @@ def test_the_same_seed_and_steps_give_the_same_schedule(monkeypatch: pytest.Monk
     # out of the way, a given seed and number of steps is one schedule however loaded
     # the machine. Twelve tasks on a chain-free 2 + 2 team, started all on one human.
     monkeypatch.setattr(lns, "STEP_WALL", 60.0)
-    agents = ["h1", "h2", "r1", "r2"]
-    problem = Problem.model_validate(
-        {
-            "agents": [{"id": a, "kind": "human" if a[0] == "h" else "robot"} for a in agents],
-            "tasks": [
-                {"id": f"t{i}", "duration": {a: 1.0 + (i * 7 + k * 3) % 5 for k, a in enumerate(agents)}}
-                for i in range(12)
-            ],
-            "deps": [["t0", "t4"], ["t1", "t5"], ["t4", "t8"], ["t2", "t9"]],
-        }
-    )
+    problem = two_and_two(12, [["t0", "t4"], ["t1", "t5"], ["t4", "t8"], ["t2", "t9"]])
     start = greedy_entries(problem)
     runs = [improve(problem, start, 0.0, Clock(120.0), 60.0, seed=seed, steps=5) for seed in (4, 4, 9)]
     assert runs[0] == runs[1]

@@ -13,7 +13,7 @@ from heron.schedule import solve, solver_names
 from heron.schedule.common import lower_bound
 from heron.schedule.cpsat import MAX_CIRCUIT_TASKS
 from tests.exact_reference import exact_makespan
-from tests.scenarios import HR
+from tests.scenarios import HR, INSTANT_CHAIN
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from instances import random_problem
@@ -322,22 +322,9 @@ def test_the_capped_first_solve_keeps_the_objective(name, monkeypatch):
     assert objective(p, capped) == objective(p, plain)
 
 
-# Tasks that take no time. "z" and "a" are instant, z before a, then b: read back by start
-# and task id, a came before z on its agent, which the validator refused (cpsat, greedy,
-# fifo) and the MILP's re-timing turned into a cycle. b on the robot (4 s) beside c on the
-# human (3 s): 4 s; b on the human and c on the robot: 5 s; both on the human: 6 s.
-INSTANT_CHAIN = {
-    "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
-    "tasks": [
-        {"id": "z", "duration": {"h": 0, "r": 0}},
-        {"id": "a", "duration": {"h": 0, "r": 0}},
-        {"id": "b", "duration": {"h": 3, "r": 4}},
-        {"id": "c", "duration": {"h": 3, "r": 5}},
-    ],
-    "deps": [["z", "a"], ["a", "b"]],
-}
-
-
+# Tasks that take no time (tests.scenarios.INSTANT_CHAIN): read back by start and task id,
+# a came before z on its agent, which the validator refused (cpsat, greedy, fifo) and the
+# MILP's re-timing turned into a cycle.
 @pytest.mark.parametrize("solver", solver_names())
 def test_instant_tasks_in_a_chain(solver):
     p = Problem.model_validate(INSTANT_CHAIN)

@@ -12,7 +12,7 @@ from heron.schedule import tabu
 from heron.schedule.common import infeasibility_reason, lower_bound, span_of
 from heron.schedule.greedy import greedy_entries
 from tests.exact_reference import exact_makespan
-from tests.scenarios import SCENARIOS, all_on_one_agent
+from tests.scenarios import INSTANT_CHAIN, SCENARIOS, all_on_one_agent, two_and_two
 from tests.test_schedule_property import TOL, problems
 
 
@@ -95,18 +95,7 @@ def test_an_unattended_part_frees_the_agent_but_not_the_successor_by_hand():
 def test_instant_tasks_at_one_time_keep_their_dependency_order():
     # "z" and "a" take no time and "z" comes before "a": both on the human at 0, read back
     # in the order of their ids they would form a cycle with the dependency.
-    problem = Problem.model_validate(
-        {
-            "agents": [{"id": "h", "kind": "human"}, {"id": "r", "kind": "robot"}],
-            "tasks": [
-                {"id": "z", "duration": {"h": 0, "r": 0}},
-                {"id": "a", "duration": {"h": 0, "r": 0}},
-                {"id": "b", "duration": {"h": 3, "r": 4}},
-                {"id": "c", "duration": {"h": 3, "r": 5}},
-            ],
-            "deps": [["z", "a"], ["a", "b"]],
-        }
-    )
+    problem = Problem.model_validate(INSTANT_CHAIN)
     start = [
         Entry(task="z", agent="h", start=0, end=0),
         Entry(task="a", agent="h", start=0, end=0),
@@ -120,17 +109,7 @@ def test_instant_tasks_at_one_time_keep_their_dependency_order():
 
 
 def test_the_same_seed_gives_the_same_schedule():
-    agents = ["h1", "h2", "r1", "r2"]
-    problem = Problem.model_validate(
-        {
-            "agents": [{"id": a, "kind": "human" if a[0] == "h" else "robot"} for a in agents],
-            "tasks": [
-                {"id": f"t{i}", "duration": {a: 1.0 + (i * 7 + k * 3) % 5 for k, a in enumerate(agents)}}
-                for i in range(14)
-            ],
-            "deps": [["t0", "t4"], ["t1", "t5"], ["t4", "t8"], ["t2", "t9"], ["t9", "t13"]],
-        }
-    )
+    problem = two_and_two(14, [["t0", "t4"], ["t1", "t5"], ["t4", "t8"], ["t2", "t9"], ["t9", "t13"]])
     start = greedy_entries(problem)
     runs = [searched(problem, start, seed=seed, iterations=60) for seed in (4, 4, 9)]
     assert runs[0] == runs[1]
