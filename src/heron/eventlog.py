@@ -48,7 +48,7 @@ def read_log(path: str | Path) -> tuple[dict[str, Any], list[Event], dict[str, A
         text = read_text_file(path, "event log")
     except InputFileError as exc:
         raise EventError(str(exc)) from None
-    if '"format": "heron-ai2thor"' in text[:200]:
+    if _is_thor_export(text):
         raise EventError(f"{where} is an AI2-THOR export, not an event log: play it with `heron replay-thor`")
     records = [(n, _record(where, n, line)) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
     if not records or records[0][1].get("type") != "header":
@@ -73,6 +73,17 @@ def read_log(path: str | Path) -> tuple[dict[str, Any], list[Event], dict[str, A
             )
         events.append(event)
     return header, events, last
+
+
+def _is_thor_export(text: str) -> bool:
+    """Is the whole file one JSON object of `heron export`'s format (however it is laid out)?"""
+    if not text.lstrip().startswith("{"):
+        return False
+    try:
+        data = json.loads(text)  # a log of several lines stops at its second: "Extra data"
+    except (json.JSONDecodeError, RecursionError):
+        return False
+    return isinstance(data, dict) and data.get("format") == "heron-ai2thor"
 
 
 def _record(where: str, number: int, line: str) -> dict[str, Any]:

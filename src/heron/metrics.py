@@ -96,7 +96,7 @@ def paired(ours: list[dict], theirs: list[dict]) -> dict:
             wins += a["success"] and not b["success"]
             ties += not a["success"] and not b["success"]
     out: dict[str, Any] = {"n": n, "wins": wins, "ties": ties, "losses": n - wins - ties, "both": len(diffs)}
-    out.update(diff=None, lo=None, hi=None)
+    out |= {"diff": None, "lo": None, "hi": None}
     if diffs:
         d = mean(diffs)
         half = (
@@ -116,12 +116,11 @@ def below(ours: list[dict], theirs: list[dict]) -> tuple[bool, bool]:
     those alone (e.g. only the shorter goal-change trials), which the paired form corrects.
     A method with no successful trial is beaten by one with any, in both forms.
     """
-    a, b = summarize(ours)["TI"], summarize(theirs)["TI"]
-    if b is None or a is None:
-        return a is not None, a is not None
-    p = paired(ours, theirs)
-    sr = summarize(ours)["SR"] >= summarize(theirs)["SR"]
-    return a < b, sr and (p["diff"] is not None and p["diff"] < 0)
+    a, b = summarize(ours), summarize(theirs)
+    if a["TI"] is None or b["TI"] is None:
+        return a["TI"] is not None, a["TI"] is not None
+    diff = paired(ours, theirs)["diff"]
+    return a["TI"] < b["TI"], a["SR"] >= b["SR"] and diff is not None and diff < 0
 
 
 def oracle_beaten(ours: list[dict], oracle: list[dict], tol: float = 1e-6) -> list[int]:
