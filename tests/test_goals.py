@@ -204,6 +204,9 @@ def test_quantities_are_reported_not_dropped():
     assert read_goal("make three salads").quantities == (("salad", 3),)
     assert read_goal("make 2 coffees and toast").quantities == (("coffee", 2),)
     assert read_goal("make one salad").quantities == ()
+    assert read_goal("make toast and a sandwich").quantities == (("Bread", 2),)  # one bread for both
+    with pytest.raises(NotUnderstood, match="'0 salads': nothing to make"):
+        read_goal("make 0 salads")
 
 
 CURRENT = GoalSpec(dish="salad", dishes=("salad",), items=("Lettuce", "Tomato", "Apple"))

@@ -238,6 +238,8 @@ class _Reader:
             raise NotUnderstood(
                 f"'{w.text}' is a dish: name an ingredient to leave out (without apple, no tomato)"
             )
+        if self.number == 0:
+            raise NotUnderstood(f"'0 {w.text}': nothing to make; ask for a {value}, or leave it out")
         if self.number is not None:
             if self.number != 1:
                 self.quantities[value] = self.number  # "three salads": said, not silently made one
@@ -422,6 +424,18 @@ def _route_changes(orders: list[DishOrder]) -> None:
                 fit.include.append(item)
 
 
+def _count_shared(per_dish: list[list[Condition]], quantities: dict[str, int]) -> None:
+    """An object two dishes named together both use ("toast and a sandwich": the bread) is one
+    object (one per type): counted like "two breads", so the note says so."""
+    uses: dict[str, int] = {}
+    for conds in per_dish:
+        for obj in {c.obj for c in conds if c.relation not in ("not_in", "not_on")}:
+            uses[obj] = uses.get(obj, 0) + 1
+    for obj, count in uses.items():
+        if count > 1:
+            quantities.setdefault(obj, count)
+
+
 def _one_place_each(conditions: list[Condition], dishes: list[str]) -> None:
     """One object cannot end in two places: say so (the planner would only find no plan)."""
     places: dict[str, list[str]] = {}
@@ -488,11 +502,14 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
     conditions: list[Condition] = []
     items: list[str] = []
     excluded: list[str] = []
+    per_dish: list[list[Condition]] = []
     for order in orders:
         conds, chosen = dish_conditions(order, current)
+        per_dish.append(conds)
         conditions += conds
         items += chosen
         excluded += order.exclude
+    _count_shared(per_dish, reader.quantities)
     for c in reader.commands:
         conditions += command_conditions(c)
     if current is not None and not reader.dishes:
