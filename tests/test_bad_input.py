@@ -256,6 +256,8 @@ def team_case(name: str, data: Any, expect: str) -> Case:
 TEAMS = [
     team_case("robot-null-arm", mutated(TEAM, ("agents", 1, "arm"), None), "needs an arm: leave 'arm' out"),
     team_case("hand-phase", mutated(TEAM, ("agents", 0, "hand_times"), {"chop": 18}), "no hand phase 'chop'"),
+    team_case("human-arm", mutated(TEAM, ("agents", 0, "arm"), {}), "which only a robot uses"),
+    team_case("robot-hands", mutated(TEAM, ("agents", 1, "hand_times"), {"cut": 1}), "only a person uses"),
     team_case("negative-speed", mutated(TEAM, ("agents", 0, "base"), {"max_linear_velocity": -1}), "greater"),
     team_case("nan-speed", mutated(TEAM, ("agents", 0, "base"), {"max_linear_velocity": NAN}), "finite"),
     team_case("inf-reach", mutated(TEAM, ("agents", 1, "arm", "max_reach"), INF), "finite"),

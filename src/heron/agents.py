@@ -85,6 +85,10 @@ class AgentSpec(Frozen):
                 f"robot {self.id!r} needs an arm: leave 'arm' out (or give {{}}) for the paper's UR3, "
                 "or give its figures (max_reach, ...)"
             )
+        if self.kind == "human" and self.arm is not None:
+            raise ValueError(f"person {self.id!r} has an 'arm' spec, which only a robot uses; remove it")
+        if self.kind == "robot" and self.hand_times:
+            raise ValueError(f"robot {self.id!r} has hand_times, which only a person uses; remove them")
         phases = data_table("physics.yaml")["human_phases"]
         for phase, seconds in self.hand_times.items():
             if phase not in phases:

@@ -499,22 +499,14 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
             f"did not understand {utterance!r}: it names no dish ({', '.join(recipes())}) and no command"
         )
     _route_changes(orders)
-    conditions: list[Condition] = []
-    items: list[str] = []
-    excluded: list[str] = []
-    per_dish: list[list[Condition]] = []
-    for order in orders:
-        conds, chosen = dish_conditions(order, current)
-        per_dish.append(conds)
-        conditions += conds
-        items += chosen
-        excluded += order.exclude
-    _count_shared(per_dish, reader.quantities)
-    for c in reader.commands:
-        conditions += command_conditions(c)
+    per_dish = [dish_conditions(order, current) for order in orders]
+    _count_shared([conds for conds, _ in per_dish], reader.quantities)
+    commands = [c for cmd in reader.commands for c in command_conditions(cmd)]
+    conditions = [c for conds, _ in per_dish for c in conds] + commands
+    items = [i for _, chosen in per_dish for i in chosen]
+    excluded = [i for order in orders for i in order.exclude]
     if current is not None and not reader.dishes:
         conditions = [*[c for c in current.commands if c not in conditions], *conditions]
-    commands = [c for cmd in reader.commands for c in command_conditions(cmd)]
     if current is not None and reader.dishes and _adds_to_goal(reader.words):
         # "also make coffee": the dishes (and commands) already wanted stay, as they were changed.
         conditions, commands = [*current.conditions, *conditions], [*current.commands, *commands]
