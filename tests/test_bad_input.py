@@ -91,6 +91,10 @@ USAGE = [
         Case(f"time-limit-{v}", ["solve", "p.json", "--time-limit", v], "--time-limit", {"p.json": PROBLEM})
         for v in ("abc", "0", "-1", "nan", "inf", "-inf", "1e9", "")
     ],
+    *[
+        Case(f"time-limit-says-{v}", ["solve", "p.json", "--time-limit", v], why, {"p.json": PROBLEM})
+        for v, why in (("nan", "nan is not a finite number"), ("1e9", "from 0.001 to 86400"))
+    ],
     *[Case(f"trials-{v}", ["bench", "--trials", v], "--trials") for v in ("0", "-3", "abc", "1e3")],
     *[Case(f"speed-{v}", ["serve", "--speed", v], "--speed") for v in ("0", "-1", "nan", "inf", "1e9")],
     *[Case(f"port-{v}", ["serve", "--port", v], "--port") for v in ("99999", "0", "abc", "-80")],

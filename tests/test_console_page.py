@@ -98,10 +98,14 @@ def start_session(page, server) -> str:
     page.goto(server.url + "/")
     expect(page.locator("#scene option[value=FloorPlan1]")).to_have_count(1, timeout=20000)
     expect(page.locator("#dish option[value=salad]")).to_be_enabled(timeout=20000)
-    # Dishes this kitchen lacks are listed, but cannot be chosen.
-    assert page.locator("#dish option[value='tomato pasta']").is_disabled()
-    assert "tomato pasta" in page.locator("#dish-note").inner_text()
+    # A dish whose ingredients the kitchen lacks is offered with stand-ins, and says which.
+    pasta = page.locator("#dish option[value='tomato pasta']")
+    assert pasta.is_enabled() and pasta.inner_text() == "tomato pasta (with stand-ins)"
+    page.select_option("#dish", "tomato pasta")
+    assert page.input_value("#goal") == "make pasta"
+    assert "has no Pasta; stand-ins can supply it (Bread as Pasta)" in page.locator("#dish-note").inner_text()
     page.select_option("#dish", "salad")
+    assert "stand-ins" not in page.locator("#dish-note").inner_text()
     assert page.input_value("#goal") == "make salad"
     touch_targets_ok(page)
     no_horizontal_scroll(page)
@@ -204,8 +208,10 @@ def finish(page, server, sid: str) -> None:
         page.wait_for_timeout(100)
     if not page.locator("#results").is_visible():  # say what the session waits for
         st = api_state(server, sid)
-        pytest.fail(f"the session did not finish: human {st['human']}, running {st['running']}, "
-                    f"done {[d['task'] for d in st['done']]}, stopped {st['stopped']}")
+        pytest.fail(
+            f"the session did not finish: human {st['human']}, running {st['running']}, "
+            f"done {[d['task'] for d in st['done']]}, stopped {st['stopped']}"
+        )
     expect(page.locator("#results")).to_be_visible(timeout=60000)
     assert page.locator("#results").get_attribute("data-success") == "true"
     expect(page.locator("#btn-started")).to_be_disabled()
@@ -267,14 +273,20 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
 
 def test_the_dishes_list_says_how_a_dish_the_kitchen_lacks_can_be_made():
     """What GET /api/scenes/{name}/dishes serves: a goal phrase that reads as a dish, and for a
-    dish that needs stand-ins the kitchen variant a session accepts (checked by planning it)."""
+    dish that needs stand-ins the kitchen variant to start it in (checked by planning it)."""
     from heron.api import plan
     from heron.server.live import scene_dishes
 
     entries = {e["dish"]: e for e in scene_dishes("FloorPlan1")}
     baking = entries["baking"]
-    assert not baking["supported"] and baking["goal"] == "make cake"
-    assert baking["reason"].endswith("a session in FloorPlan1+standins uses them")
-    assert "heron plan" not in baking["reason"]
-    assert entries["salad"] == {"dish": "salad", "supported": True, "goal": "make salad"}
-    assert plan(baking["goal"], "FloorPlan1+standins", time_limit=2.0).schedule.has_solution
+    assert baking["supported"] and baking["goal"] == "make cake"
+    assert baking["scene"] == "FloorPlan1+standins"
+    assert baking["standins"].startswith("scene FloorPlan1 has no Flour, Sugar; stand-ins can supply them (")
+    assert "heron plan" not in baking["standins"] and "reason" not in baking
+    assert entries["salad"] == {
+        "dish": "salad",
+        "supported": True,
+        "goal": "make salad",
+        "scene": "FloorPlan1",
+    }
+    assert plan(baking["goal"], baking["scene"], time_limit=2.0).schedule.has_solution

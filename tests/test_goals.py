@@ -198,6 +198,13 @@ def test_typos_suggest_the_closest_known_words():
         read_goal("make a salda")
 
 
+def test_a_word_like_no_known_word_gets_no_suggestion():
+    """'bannana' shares only 'an' with 'pan' and 'bake': suggesting them would mislead."""
+    with pytest.raises(NotUnderstood) as err:
+        read_goal("make a bannana salad")
+    assert "'bannana';" in str(err.value) and "did you mean" not in str(err.value)
+
+
 def test_quantities_are_reported_not_dropped():
     goal = read_goal("a fruit bowl with two apples")
     assert goal.quantities == (("Apple", 2),)

@@ -97,17 +97,33 @@ class _Out:
 out = _Out()
 
 
-def _finite(value: float | None) -> float | None:
-    """Option callback: NaN and Infinity pass typer's min/max checks, so refuse them here."""
-    if value is not None and not math.isfinite(value):
-        raise typer.BadParameter(f"{value} is not a finite number")
-    return value
+def _between(low: float, high: float) -> Callable[[float | None], float | None]:
+    """Option callback checking a float is finite and in [low, high], in that order.
+
+    typer's own min/max check runs first and calls NaN "more than the maximum", so the
+    float options check their range here instead (the range is stated in their help).
+    """
+
+    def check(value: float | None) -> float | None:
+        if value is None:
+            return value
+        if not math.isfinite(value):
+            raise typer.BadParameter(
+                f"{value} is not a finite number; give a number from {low:g} to {high:g}"
+            )
+        if not low <= value <= high:
+            raise typer.BadParameter(f"{value:g} is out of range; give a number from {low:g} to {high:g}")
+        return value
+
+    return check
 
 
 SolverOpt = Annotated[str, typer.Option("--solver", help="cpsat | greedy | fifo (see the README)")]
 TimeOpt = Annotated[
     float,
-    typer.Option("--time-limit", help="seconds the solver may use", min=0.001, max=86400.0, callback=_finite),
+    typer.Option(
+        "--time-limit", help="seconds the solver may use (0.001 to 86400)", callback=_between(0.001, 86400.0)
+    ),
 ]
 GANTT_TYPES = (".png", ".svg", ".pdf")
 JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON instead of the table")]
@@ -411,10 +427,8 @@ def replay_thor(
         float,
         typer.Option(
             "--speed",
-            help="replay this many times faster than the plan",
-            min=0.001,
-            max=1e6,
-            callback=_finite,
+            help="replay this many times faster than the plan (0.001 to 1e6)",
+            callback=_between(0.001, 1e6),
         ),
     ] = 1.0,
 ) -> None:
@@ -652,7 +666,7 @@ def serve(
     speed: Annotated[
         float,
         typer.Option(
-            "--speed", help="session seconds per real second", min=0.01, max=1000.0, callback=_finite
+            "--speed", help="session seconds per real second (0.01 to 1000)", callback=_between(0.01, 1000.0)
         ),
     ] = 1.0,
     robot: Annotated[

@@ -4,7 +4,7 @@
 # are "*") wins; a row with `contains` applies only when that ingredient was put in the
 # object beforehand. An appliance with no toggle_on row runs no timed process.
 # Values follow the paper's logs (Appendix G) where it gives them.
-- {verb: heat, object: Mug, by: Microwave, seconds: 60, note: "mug cake in the microwave (paper Task 2)"}
+- {verb: heat, object: Mug, by: Microwave, seconds: 60, note: "a mug in the microwave (the paper's Task 2 mug cake)"}
 - {verb: heat, object: Pot, by: StoveBurner, contains: Chicken, seconds: 900, note: "chicken stewed in a pot (paper Task 3)"}
 - {verb: heat, object: Pot, by: StoveBurner, contains: Egg, seconds: 540, note: "hard-boiled egg"}
 - {verb: heat, object: Pot, by: StoveBurner, seconds: 120, note: "bringing the pot's water to the boil"}

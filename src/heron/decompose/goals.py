@@ -142,8 +142,10 @@ def _not_understood(unknown: list[str]) -> str:
     choices = [p for p, rs in lex.items() if any(k in ("dish", "obj", "cmd") for k, _ in rs)]
     parts = []
     for word in dict.fromkeys(unknown):
+        # Plain edit similarity: WRatio scores a word against any short part of a choice,
+        # so 'bannana' matched 'pan' and 'bake'; a typo keeps most of its word (>= 70).
         close = [
-            m for m, score, _ in process.extract(word, choices, scorer=fuzz.WRatio, limit=3) if score >= 60
+            m for m, score, _ in process.extract(word, choices, scorer=fuzz.ratio, limit=3) if score >= 70
         ]
         parts.append(f"'{word}'" + (f" (did you mean: {', '.join(close)}?)" if close else ""))
     dishes = ", ".join(recipes())

@@ -186,7 +186,9 @@ def scene_dishes(scene_name: str) -> list[dict]:
     """Each recipe's dish, and whether `scene_name` can make it, found by decomposing it.
 
     Asking the decomposer itself (not a copy of its rules) keeps the list true to what a
-    session will accept: `goal` is a phrase it plans; `reason` says why a dish cannot be.
+    session will accept: `goal` is a phrase it plans, `scene` the kitchen to start it in
+    (`FloorPlanN+standins` for a dish whose missing ingredients stand-ins supply, with
+    `standins` saying which); `reason` says why a dish cannot be made there at all.
     """
     scene = resolve_scene(scene_name, paths=False)  # a name from a URL: never a file path
     out = []
@@ -198,17 +200,26 @@ def scene_dishes(scene_name: str) -> list[dict]:
             try:
                 decompose(f"make {name}", scene)
             except HeronError as exc:
-                reason = str(exc)
-                if "--standins" in reason:  # the CLI's advice; a session takes the kitchen's variant
-                    head = reason.split(": heron plan")[0]
-                    reason = f"{head}: a session in {scene_name}+standins uses them"
-                entry.setdefault("reason", reason)
+                entry.setdefault("reason", str(exc))
                 continue
-            entry.update(supported=True, goal=f"make {name}")
+            entry.update(supported=True, goal=f"make {name}", scene=scene_name)
             entry.pop("reason", None)
             break
+        if not entry["supported"] and "--standins" in entry["reason"]:
+            entry.update(_with_standins(scene_name, entry.pop("reason"), entry["goal"]))
         out.append(entry)
     return out
+
+
+def _with_standins(scene_name: str, reason: str, goal: str) -> dict:
+    """Where `goal` is made with stand-ins for what `reason` says is missing, or why not."""
+    head = reason.split(": heron plan")[0]  # without the CLI's advice
+    variant = f"{scene_name}+standins"
+    try:
+        decompose(goal, resolve_scene(variant, goal=goal, paths=False))
+    except HeronError as exc:
+        return {"reason": f"{head}; with them: {exc}"}
+    return {"supported": True, "scene": variant, "standins": head}
 
 
 @dataclass

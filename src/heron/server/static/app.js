@@ -53,26 +53,41 @@
     $("dish").replaceChildren(new Option("loading…", ""));
     dishes = await call("GET", "api/scenes/" + encodeURIComponent($("scene").value) + "/dishes");
     $("dish").replaceChildren(...dishes.map((d) => {
-      const o = new Option(d.dish + (d.supported ? "" : " (not in this kitchen)"), d.dish);
+      const o = new Option(d.dish + (!d.supported ? " (not in this kitchen)" : d.standins ? " (with stand-ins)" : ""), d.dish);
       o.disabled = !d.supported;
       return o;
     }));
     const first = dishes.find((d) => d.supported && d.dish === "salad") || dishes.find((d) => d.supported);
     if (first) { $("dish").value = first.dish; $("goal").value = first.goal; }
-    const missing = dishes.filter((d) => !d.supported).map((d) => d.dish);
-    $("dish-note").textContent = missing.length ? "Not possible in " + $("scene").value + ": " + missing.join(", ") + "." : "";
+    dishNote();
+  }
+
+  // what the chosen dish needs from stand-ins, and which dishes this kitchen cannot make
+  function dishNote() {
+    const d = dishes.find((x) => x.dish === $("dish").value);
+    const missing = dishes.filter((x) => !x.supported).map((x) => x.dish);
+    $("dish-note").textContent = [
+      d && d.standins ? d.standins + "." : "",
+      missing.length ? "Not possible in " + $("scene").value + ": " + missing.join(", ") + "." : "",
+    ].filter(Boolean).join(" ");
   }
 
   $("scene").addEventListener("change", () => loadDishes().catch((err) => { $("start-error").textContent = err.message; }));
   $("dish").addEventListener("change", () => {
     const d = dishes.find((x) => x.dish === $("dish").value);
     if (d) $("goal").value = d.goal;
+    dishNote();
   });
+  // the chosen dish's kitchen (its stand-ins variant where it needs one)
+  function startScene() {
+    const d = dishes.find((x) => x.dish === $("dish").value);
+    return d && d.scene ? d.scene : $("scene").value;
+  }
   $("start-form").addEventListener("submit", async (ev) => {
     ev.preventDefault();
     $("start-error").textContent = "";
     $("create").disabled = true;
-    try { const s = await call("POST", "api/sessions", { goal: $("goal").value, scene: $("scene").value }); open(s.id); }
+    try { const s = await call("POST", "api/sessions", { goal: $("goal").value, scene: startScene() }); open(s.id); }
     catch (err) { $("start-error").textContent = err.message; }
     finally { $("create").disabled = false; }
   });
