@@ -89,6 +89,32 @@ def test_below_by_the_means_and_paired():
     assert (same["wins"], same["ties"], same["losses"]) == (1, 3, 0)
 
 
+def test_the_team_table_pools_kitchens_and_keeps_trials_paired():
+    """By (task, team): kitchen A, HERON 70 / 72 against 80 / 82 (two wins); kitchen B, 100 / 101
+    against 100 / 99 (a tie, a loss). Pooled: 2 / 1 / 1, 50 % wins; means 85.75 and 90.25; the
+    paired difference (-10 - 10 + 0 + 2) / 4 = -4.5; the oracle at 70 in every trial."""
+    from heron.report import team_table
+
+    def trials(*spans: float) -> list[dict]:
+        return [_r(True, 1, 1, 1, ti) for ti in spans]
+
+    cells = {
+        ("salad", "2h1r", "A", 0, "heron"): trials(70.0, 72.0),
+        ("salad", "2h1r", "A", 0, "llamar"): trials(80.0, 82.0),
+        ("salad", "2h1r", "B", 0, "heron"): trials(100.0, 101.0),
+        ("salad", "2h1r", "B", 0, "llamar"): trials(100.0, 99.0),
+        **{("salad", "2h1r", k, 0, "oracle"): trials(70.0, 70.0) for k in "AB"},
+    }
+    text = team_table(cells, ["llamar", "heron", "oracle"])
+    row = next(line for line in text.splitlines() if line.startswith("| salad | 2h1r |"))
+    cols = [c.strip() for c in row.strip("|").split("|")]
+    assert cols[2:5] == ["90.25", "85.75", "70.00"]
+    assert cols[5:7] == ["2 / 1 / 1", "50.0 %"] and cols[7].startswith("-4.50 [")
+    assert cols[8:10] == ["-", "-"]  # below llamar by the means and paired
+    assert cols[10] == f"{(70 / 70 + 72 / 70 + 100 / 70 + 101 / 70) / 4:.4f}"
+    assert "at least 75 % in 0 of 1 cells" in text
+
+
 def test_a_cell_no_trial_can_succeed_in_is_said_with_its_reason():
     from heron.report import failed_cells
 

@@ -556,6 +556,7 @@ def _bench_report(
         plots,
         table1,
         table2,
+        team_table,
         write_csv,
     )
 
@@ -572,8 +573,12 @@ def _bench_report(
     parts.append("Table 2: re-planning solve time, seconds, mean (max)\n\n" + t2)
     grid_md = ""
     for w in sorted({0, warm}):
-        grid_md += f"\nGrid, {'cold start' if w == 0 else f'warm after {w} training trials'}:\n\n"
-        grid_md += grid_table(cells, methods, warm=w)
+        start = "cold start" if w == 0 else f"warm after {w} training trials"
+        grid_md += f"\nGrid, {start}:\n\n" + grid_table(cells, methods, warm=w)
+        if len(scenes) > 1:
+            grid_md += f"\nBy task and team, the kitchens pooled, {start}:\n\n" + team_table(
+                cells, methods, warm=w
+            )
     est = estimation_table(cells, methods)
     bugs = oracle_bugs(cells, methods) + failed_cells(cells)
     parts += [grid_md, "Estimation accuracy (MAPE of duration estimates vs realised)\n\n" + est]

@@ -90,15 +90,39 @@ def grid_table(cells: dict[tuple, list[dict]], methods: list[str], warm: int = 0
     trial (wins / ties / losses), the baselines HERON's TI is not below (by the means and
     paired, `metrics.below`), HERON vs the oracle; then a line counting the cells."""
     keys = sorted({k[:3] for k in cells if k[3] == warm})
+    groups = {key: {m: cells.get((*key, warm, m), []) for m in _all(methods)} for key in keys}
+    return _cell_table(groups, ["task", "team", "kitchen"], methods)
+
+
+def team_table(cells: dict[tuple, list[dict]], methods: list[str], warm: int = 0) -> str:
+    """The grid by (task, team), as the issue's targets read: each method's trials of every
+    kitchen pooled (kitchen by kitchen in the same order for every method, so the trials stay
+    paired by seed), with the share of trials HERON wins against LLaMAR-like."""
+    scenes = sorted({k[2] for k in cells if k[3] == warm})
+    keys = sorted({(k[0], k[1]) for k in cells if k[3] == warm})
+    groups = {
+        key: {m: [r for sc in scenes for r in cells.get((*key, sc, warm, m), [])] for m in _all(methods)}
+        for key in keys
+    }
+    return _cell_table(groups, ["task", "team"], methods, share=True)
+
+
+def _all(methods: list[str]) -> list[str]:
+    return list(dict.fromkeys([*methods, "heron", "llamar", "oracle"]))
+
+
+def _cell_table(
+    groups: dict[tuple, dict[str, list[dict]]], names: list[str], methods: list[str], share: bool = False
+) -> str:
+    """The rows of `grid_table` / `team_table`, one per group, and the line counting them."""
     baselines = [m for m in methods if m not in ("heron", "oracle")]
-    head = ["task", "team", "kitchen", *(f"{m} TI" for m in methods)]
-    head += ["HERON vs llamar: wins / ties / losses", "HERON - llamar [95 % CI]"]
-    head += ["not below (means)", "not below (paired)", "HERON / oracle", "oracle beaten"]
+    head = [*names, *(f"{m} TI" for m in methods), "HERON vs llamar: wins / ties / losses"]
+    head += ["wins"] * share + ["HERON - llamar [95 % CI]", "not below (means)", "not below (paired)"]
+    head += ["HERON / oracle", "oracle beaten"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     count = Counter[str]()
-    for task, team, scene in keys:
-        of = {m: cells.get((task, team, scene, warm, m), []) for m in {*methods, "heron", "llamar", "oracle"}}
-        row = [task, team, scene, *(fmt(summarize(of[m])["TI"]) for m in methods)]
+    for key, of in groups.items():
+        row = [*key, *(fmt(summarize(of[m])["TI"]) for m in methods)]
         ours = of["heron"]
         p = paired_stats(ours, of["llamar"])
         verdicts = {m: below(ours, of[m]) for m in baselines if of[m]}
@@ -106,19 +130,21 @@ def grid_table(cells: dict[tuple, list[dict]], methods: list[str], warm: int = 0
         count.update(kind for kind, names in zip(("means", "paired"), missed, strict=True) if not names)
         count["wins"] += p["wins"]
         count["trials"] += p["n"]
-        ratio = _oracle_ratio(ours, of["oracle"])
+        count["75"] += bool(p["n"]) and p["wins"] >= 0.75 * p["n"]
         beaten = oracle_beaten(ours, of["oracle"]) if of["oracle"] else []
-        row += [f"{p['wins']} / {p['ties']} / {p['losses']}", _diff(p)]
-        row += [", ".join(names) or "-" for names in missed]
-        row += [fmt(ratio, 4), str(len(beaten))]
+        row.append(f"{p['wins']} / {p['ties']} / {p['losses']}")
+        row += [f"{100 * p['wins'] / p['n']:.1f} %" if p["n"] else "-"] * share
+        row += [_diff(p), *(", ".join(names) or "-" for names in missed)]
+        row += [fmt(_oracle_ratio(ours, of["oracle"]), 4), str(len(beaten))]
         lines.append("| " + " | ".join(row) + " |")
-    if keys and baselines:
+    if groups and baselines:
         lines += [
             "",
-            f"HERON's TI below every baseline's in {count['means']} of {len(keys)} cells by the means "
+            f"HERON's TI below every baseline's in {count['means']} of {len(groups)} cells by the means "
             f"(each method over its own successful trials, as the paper's TI) and in {count['paired']} "
             "paired (over the trials both succeed, HERON's SR no lower); "
-            f"wins against llamar {count['wins']} of {count['trials']} trials.",
+            f"wins against llamar {count['wins']} of {count['trials']} trials"
+            + (f", at least 75 % in {count['75']} of {len(groups)} cells." if share else "."),
         ]
     return "\n".join(lines) + "\n"
 
@@ -172,9 +198,7 @@ def oracle_bugs(cells: dict[tuple, list[dict]], methods: list[str]) -> list[str]
     cut = Counter(key[-1] for key, rs in cells.items() for r in rs if r.get("cut_by_guard"))
     if cut:
         counts = ", ".join(f"{m} {cut[m]}" for m in methods if cut[m])
-        out.append(
-            f"Trials with a solve cut by the wall-clock guard (may differ from run to run): {counts}"
-        )
+        out.append(f"Trials with a solve cut by the wall-clock guard (may differ from run to run): {counts}")
     return out
 
 
