@@ -140,13 +140,15 @@ def _not_understood(unknown: list[str]) -> str:
 
     lex = lexicon()
     choices = [p for p, rs in lex.items() if any(k in ("dish", "obj", "cmd") for k, _ in rs)]
+    joined = {p.replace(" ", "") for p in choices if " " in p}  # 'tomatosliced': say 'tomato sliced'
+    choices = [p for p in choices if " " in p or p not in joined]
     parts = []
     for word in dict.fromkeys(unknown):
         # Plain edit similarity: WRatio scores a word against any short part of a choice,
-        # so 'bannana' matched 'pan' and 'bake'; a typo keeps most of its word (>= 70).
-        close = [
-            m for m, score, _ in process.extract(word, choices, scorer=fuzz.ratio, limit=3) if score >= 70
-        ]
+        # so 'bannana' matched 'pan' and 'bake'; a typo keeps most of its word (>= 70), and
+        # a suggestion far behind the best one ('toaster' for 'tomatoe') is left out.
+        found = process.extract(word, choices, scorer=fuzz.ratio, limit=3)
+        close = [m for m, score, _ in found if score >= max(70.0, found[0][1] - 10.0)] if found else []
         parts.append(f"'{word}'" + (f" (did you mean: {', '.join(close)}?)" if close else ""))
     dishes = ", ".join(recipes())
     return (
