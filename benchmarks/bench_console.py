@@ -7,9 +7,11 @@ p99, max) of, for each event that asks for a re-plan: posting it to the answer, 
 schedule is the plan re-timed to the event ("event -> answer"), and posting it to the
 first state whose re-plan covers it, the solver's schedule, read by long polling
 GET /api/sessions/{id}?newer_than=VERSION until nothing is left to solve ("event ->
-solved re-plan") (`asked_replan` says which events ask); of the answer to every accepted
-event; and of plain state reads GET /api/sessions/{id}; with how many sessions
-finished and the re-plans of all sessions by trigger. Targets (issue 13): event -> new
+solved re-plan") (`asked_replan` says which events ask), and where that time went in
+the server (the state's `solve_timing` of the re-plan: waiting for a worker, building the
+request, to and from the worker, in it, installing the result); of the answer to every
+accepted event; of plain state reads GET /api/sessions/{id} and of creating a session;
+with how many sessions finished and the re-plans of all sessions by trigger. Targets (issue 13): event -> new
 schedule p99 <= 100 ms at speed 10, read p99 <= 20 ms at both speeds. Requests are
 bounded in number and time; it stops by itself.
 
@@ -94,6 +96,10 @@ class Latencies:
     every: list[float] = field(default_factory=list)  # answers to every event, re-plan or not
     solved: list[float] = field(default_factory=list)
     read: list[float] = field(default_factory=list)
+    create: list[float] = field(default_factory=list)  # POST /api/sessions to the new session
+    #: For each solved re-plan, where its time went in the server (the state's `solve_timing`).
+    stages: dict[str, list[float]] = field(default_factory=dict)
+    superseded: int = 0  # solved re-plans whose first solve was dropped for a newer state
     by_type: dict[str, list[float]] = field(default_factory=dict)  # answers, by event type
     unsolved: int = 0  # re-plans still not installed after SOLVE_WAIT
     triggers: Counter = field(default_factory=Counter)
@@ -115,13 +121,33 @@ async def watch_lag(lat: Latencies) -> None:
 SOLVE_WAIT = 60.0
 
 
-async def solved_after(client: Http, sid: str, st: dict, before: int, t0: float) -> float | None:
-    """Seconds from `t0` to the first state with a re-plan after `before` and none pending."""
+#: The server's `solve_timing` of a re-plan, in the order it happens, as the table names it.
+STAGES = {
+    "queued": "waiting for a worker",
+    "build": "building the request",
+    "transfer": "to and from the worker",
+    "worker": "in the worker (wall)",
+    "worker_cpu": "in the worker (CPU)",
+    "install": "result to installed",
+}
+
+
+async def solved_after(
+    client: Http, sid: str, st: dict, before: int, t0: float, lat: Latencies
+) -> float | None:
+    """Seconds from `t0` to the first state with a re-plan after `before` and none pending;
+    the server's timing of the re-plan that ended the wait goes to `lat.stages`."""
     while st["replanning"] or len(st["replans"]) <= before:
         if time.perf_counter() - t0 > SOLVE_WAIT or st["finished"]:
             return None
         _, st = await client.request("GET", f"/api/sessions/{sid}?newer_than={st['version']}")
-    return time.perf_counter() - t0
+    took = time.perf_counter() - t0
+    timing = st.get("solve_timing") or {}
+    for key in STAGES:
+        if key in timing:
+            lat.stages.setdefault(key, []).append(timing[key])
+    lat.superseded += bool(timing.get("superseded"))
+    return took
 
 
 #: Events the console always re-plans on (its `replan_on`: pause, resume, goal change).
@@ -139,9 +165,11 @@ def asked_replan(kind: str, st: dict, answer: dict, before: int) -> bool:
 
 
 async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bool:
+    t0 = time.perf_counter()
     status, created = await client.request("POST", "/api/sessions", {"goal": goal})
     if status != 201:
         raise SystemExit(f"POST /api/sessions answered {status}: {str(created)[:300]}")
+    lat.create.append(time.perf_counter() - t0)
     sid = created["id"]
     paused = said = False
     while time.time() < deadline:
@@ -178,7 +206,7 @@ async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bo
         if asked_replan(event["type"], st, answer, before):
             lat.answer.append(elapsed)
             lat.by_type.setdefault(event["type"], []).append(elapsed)
-            solved = await solved_after(client, sid, answer, before, t0)
+            solved = await solved_after(client, sid, answer, before, t0, lat)
             if solved is None:
                 lat.unsolved += 1
             else:
@@ -297,7 +325,9 @@ def main() -> None:
             ("event -> answer (re-timed plan)", lat.answer, new),
             ("every event -> answer", lat.every, "-"),
             ("event -> solved re-plan", lat.solved, new),
+            *((f"  of it: {name}", lat.stages.get(key, []), "-") for key, name in STAGES.items()),
             ("read state", lat.read, "<= 20 ms"),
+            ("create a session", lat.create, "-"),
         )
         notes.append(
             f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
@@ -305,7 +335,8 @@ def main() -> None:
             f"client loop lag p99/max {1000 * pct(lat.client_lag, 99):.1f}/"
             f"{1000 * max(lat.client_lag, default=0):.0f} ms; "
             f"re-plans by trigger {dict(lat.triggers.most_common())}; "
-            f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; answer p50/max ms by event: "
+            f"not solved within {SOLVE_WAIT:g} s: {lat.unsolved}; solved re-plans whose first "
+            f"solve was dropped for a newer state: {lat.superseded}; answer p50/max ms by event: "
             + ", ".join(
                 f"{k} {1000 * pct(v, 50):.0f}/{1000 * max(v):.0f}" for k, v in sorted(lat.by_type.items())
             )

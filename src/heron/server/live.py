@@ -52,7 +52,7 @@ from heron.server.decompositions import Remembered, decomposition_key, known, re
 from heron.server.scenes import console_scene
 from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
-from heron.server.workers import Solvers
+from heron.server.workers import Solvers, Timed
 from heron.session import CALLED_OFF_WHY, GoalChange, Session, SessionConfig
 from heron.tasks import TaskGraph
 
@@ -122,7 +122,8 @@ async def make_session(spec: dict, solvers: Solvers | None) -> Session:
         if solvers is None:
             made = await asyncio.to_thread(build_session, spec)
         else:
-            made = await solvers.run(build_session, spec)
+            async with solvers.turn("session"):  # re-plans of running sessions do not queue behind it
+                made = await solvers.run(build_session, spec)
     except BrokenProcessPool:
         why = "a solver worker process died twice building the session; nothing was stored, create it again"
         raise Rejected(503, why) from None
@@ -137,6 +138,11 @@ def _parsed(event: dict) -> InputEvent:
         return parse_input(event)
     except EventError as exc:
         raise Rejected(422, str(exc)) from None
+
+
+def _crashed(solver: str, exc: Exception) -> Timed[Schedule]:
+    """What a solve that raised leaves the session: no plan, with the reason (never executed)."""
+    return Timed(Schedule(status="UNKNOWN", solver=solver, reason=f"solver crashed: {exc}"), 0.0, 0.0)
 
 
 def _settle(fut: asyncio.Future) -> None:
@@ -254,6 +260,10 @@ class LiveSession:
     _watchers: list[asyncio.Future] = field(default_factory=list)
     _robot_task: asyncio.Task | None = None
     _solving: asyncio.Task | None = None
+    #: When each pending re-plan was asked for (`time.perf_counter()`, in `session.pending`'s order).
+    _asked: list[float] = field(default_factory=list)
+    #: Seconds the latest installed re-plan spent on its way (`_solve_loop`), for the state.
+    solve_timing: dict | None = None
     _background: set[asyncio.Task] = field(default_factory=set)
     #: The executor's run of each robot's task: cancelled when a goal change calls it off.
     _executing: dict[str, asyncio.Task] = field(default_factory=dict)
@@ -331,6 +341,7 @@ class LiveSession:
             "questions": [q.model_dump() for q in s.questions.values()],
             "replans": [{"time": r.time, "trigger": r.trigger, "count": r.count} for r in s.replans],
             "changes": self.changes[-20:],
+            "solve_timing": self.solve_timing,
             "tasks": s.graph.ids(),
             **self._logged_state(),
         }
@@ -447,8 +458,14 @@ class LiveSession:
 
     def _solve_pending(self) -> None:
         """Start this session's solve loop if a re-plan is pending and none runs."""
+        self._note_asked()
         if self.session.pending and self.solvers is not None and self._solving is None:
             self._solving = asyncio.get_running_loop().create_task(self._solve_loop())
+
+    def _note_asked(self) -> None:
+        """When each pending re-plan was asked for (seen), for its timing."""
+        del self._asked[len(self.session.pending) :]
+        self._asked += [time.perf_counter()] * (len(self.session.pending) - len(self._asked))
 
     async def _solve_loop(self) -> None:
         """One solve in flight per session. A result overtaken by a newer request is dropped
@@ -461,32 +478,48 @@ class LiveSession:
         dropped = False
         try:
             while s.pending:
+                self._note_asked()
                 async with self.solvers.turn():
-                    asked, gen = len(s.pending), self.gen
+                    asked, gen, turn = len(s.pending), self.gen, time.perf_counter()
                     problem, hint = s.plan_request()
+                    built = time.perf_counter()
                     try:
-                        schedule = await self.solvers.solve(s.config, problem, hint)
+                        solved = await self.solvers.solve(s.config, problem, hint)
                     except Exception as exc:  # the server must outlive a broken solve
-                        reason = f"solver crashed: {exc}"
-                        schedule = Schedule(status="UNKNOWN", solver=s.config.solver, reason=reason)
+                        solved = _crashed(s.config.solver, exc)
+                back = time.perf_counter()
                 async with self.lock:
                     if len(s.pending) > asked and not dropped:
                         dropped = True
                         continue  # newest state wins: solve again for it
+                    self._install(asked, solved.value)
+                    self.solve_timing = {
+                        "queued": turn - min(self._asked[:asked], default=turn),
+                        "build": built - turn,
+                        "worker": solved.wall,
+                        "worker_cpu": solved.cpu,
+                        "transfer": max(0.0, back - built - solved.wall),
+                        "install": time.perf_counter() - back,
+                        "superseded": dropped,
+                    }
+                    del self._asked[:asked]
                     dropped = False
-                    trigger = "+".join(dict.fromkeys(s.pending[:asked]))
-                    del s.pending[:asked]  # what came after this solve started is solved next
-                    started = {*s.done, *(e.task for e in (*s.running.values(), *s.called_off))}
-                    seen = s.schedule
-                    s.install(trigger, schedule)
-                    words = describe_changes(seen, s.schedule, self.human(), started)
-                    self.changes.append(
-                        {"t": s.now, "count": len(s.replans) - 1, "trigger": trigger, "lines": words}
-                    )
                     self.planned_gen = gen
                     self._changed()
         finally:
             self._solving = None
+
+    def _install(self, asked: int, schedule: Schedule) -> None:
+        """(Holding the lock.) Install the plan solved for the first `asked` pending
+        re-plans (what came after that solve started is solved next) and say what changed."""
+        s = self.session
+        trigger = "+".join(dict.fromkeys(s.pending[:asked]))
+        del s.pending[:asked]
+        started = {*s.done, *(e.task for e in (*s.running.values(), *s.called_off))}
+        seen = s.schedule
+        s.install(trigger, schedule)
+        words = describe_changes(seen, s.schedule, self.human(), started)
+        self.changes.append({"t": s.now, "count": len(s.replans) - 1, "trigger": trigger, "lines": words})
 
     async def _planned(self, gen: int) -> None:
         """Wait until the plan covers event number `gen` (or nothing is left to solve)."""

@@ -27,12 +27,14 @@ import signal
 import tempfile
 import threading
 import time
-from collections import OrderedDict
-from collections.abc import Callable
+from collections import Counter, OrderedDict, deque
+from collections.abc import AsyncIterator, Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import AbstractAsyncContextManager
+from dataclasses import dataclass
 from multiprocessing.reduction import ForkingPickler
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
 from heron.data_tables import data_table
 from heron.estimate.physics import PhysicsEstimator
@@ -174,6 +176,71 @@ def _warm() -> int:
     return os.getpid()
 
 
+@dataclass
+class Timed(Generic[T]):
+    """A worker's answer with the wall and CPU seconds it took in the worker (`timed`)."""
+
+    value: T
+    wall: float
+    cpu: float
+
+
+def timed(fn: Callable[..., T], *args: Any) -> Timed[T]:
+    """In a worker: `fn(*args)` and how long it took there (what a re-plan's timing reports)."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    value = fn(*args)
+    return Timed(value, time.perf_counter() - wall, time.process_time() - cpu)
+
+
+class Turns:
+    """`size` turns at the workers, each held while its caller builds and runs one piece of
+    work, so the pool's queue never holds more than there are turns. Each kind waits in
+    order of asking; a new session (`kind="session"`) holds at most `size // 2` turns (at
+    least one) and takes a turn that frees up first, a re-plan any other. Before this, new
+    sessions went straight to the pool's queue: fifty created at once (bench_console) made
+    every re-plan of the first ones wait seconds behind the other builds. With one turn
+    for each kind neither waits behind a queue of the other."""
+
+    def __init__(self, size: int) -> None:
+        self.size, self.for_sessions = size, max(1, size // 2)
+        self.held: Counter[str] = Counter()
+        self.waiting: dict[str, deque[asyncio.Future[None]]] = {"session": deque(), "solve": deque()}
+
+    def _free(self, kind: str) -> bool:
+        room = self.held.total() < self.size
+        return room and (kind != "session" or self.held["session"] < self.for_sessions)
+
+    def _hand_out(self) -> None:
+        """Give freed turns to the waiters next in line: a new session first, if it may."""
+        for kind in ("session", "solve"):
+            queue = self.waiting[kind]
+            while queue and self._free(kind):
+                fut = queue.popleft()
+                if not fut.done():
+                    self.held[kind] += 1
+                    fut.set_result(None)
+
+    @contextlib.asynccontextmanager
+    async def __call__(self, kind: str = "solve") -> AsyncIterator[None]:
+        if self._free(kind) and not self.waiting[kind]:
+            self.held[kind] += 1
+        else:
+            fut = asyncio.get_running_loop().create_future()
+            self.waiting[kind].append(fut)
+            try:
+                await fut
+            except asyncio.CancelledError:
+                if fut.done() and not fut.cancelled():  # handed a turn, then cancelled: pass it on
+                    self.held[kind] -= 1
+                    self._hand_out()
+                raise
+        try:
+            yield
+        finally:
+            self.held[kind] -= 1
+            self._hand_out()
+
+
 class Solvers:
     """Worker processes that run work off the event loop (one per core by default)."""
 
@@ -181,16 +248,17 @@ class Solvers:
         self.workers = max(1, workers or os.cpu_count() or 1)
         self.niceness = niceness
         self._pool: ProcessPoolExecutor | None = None
-        self._turns: tuple[asyncio.AbstractEventLoop, asyncio.Semaphore] | None = None
+        self._turns: tuple[asyncio.AbstractEventLoop, Turns] | None = None
 
-    def turn(self) -> asyncio.Semaphore:
-        """One of `workers` turns (`async with`), taken in order of asking: a caller that
-        builds its work only once it holds one builds it from the newest state, when a
-        worker is free for it, not all at once."""
+    def turn(self, kind: str = "solve") -> AbstractAsyncContextManager[None]:
+        """One of `workers` turns (`async with`), taken in order of asking within a kind
+        ("solve": a re-plan, "session": a new session; `Turns`): a caller that builds its
+        work only once it holds one builds it from the newest state, when a worker is free
+        for it, not all at once."""
         loop = asyncio.get_running_loop()
         if self._turns is None or self._turns[0] is not loop:
-            self._turns = (loop, asyncio.Semaphore(self.workers))
-        return self._turns[1]
+            self._turns = (loop, Turns(self.workers))
+        return self._turns[1](kind)
 
     def _get(self) -> ProcessPoolExecutor:
         if self._pool is None:
@@ -203,8 +271,9 @@ class Solvers:
         for f in [self._get().submit(_warm) for _ in range(self.workers)]:
             f.result()
 
-    async def solve(self, config: SessionConfig, problem: Problem, hint: Schedule | None) -> Schedule:
-        return await self.run(solve_for, config, problem, hint)
+    async def solve(self, config: SessionConfig, problem: Problem, hint: Schedule | None) -> Timed[Schedule]:
+        """One re-plan in a worker (`solve_for`), with the seconds it took there."""
+        return await self.run(timed, solve_for, config, problem, hint)
 
     async def run(self, fn: Callable[..., T], *args: Any) -> T:
         """`fn(*args)` in a worker process. When the workers die (killed, out of memory) it
