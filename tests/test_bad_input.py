@@ -86,6 +86,14 @@ USAGE = [
     Case("bench-unknown-method", ["bench", "--methods", "magic"], "magic"),
     Case("serve-public-no-token", ["serve", "--host", "0.0.0.0"], "heron_token"),
     Case("plan-empty-goal", ["plan", "  "], "goal is empty"),
+    *[
+        Case(
+            f"work-area-{wa}",
+            ["plan", "make a salad", "--work-area", wa],
+            f"not a surface to gather things on: {why}",
+        )
+        for wa, why in (("Fridge", "it opens"), ("Floor", "it is the floor"), ("Bowl", "it is carried"))
+    ],
     Case("plan-long-goal", ["plan", "make a salad " * 100], "longer than"),
     *[
         Case(f"time-limit-{v}", ["solve", "p.json", "--time-limit", v], "--time-limit", {"p.json": PROBLEM})

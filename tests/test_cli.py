@@ -177,3 +177,25 @@ def test_scenes_listing_and_show(run_cli):
     code, out, _ = run_cli("scenes", "show", "FloorPlan1")
     assert code == 0
     assert "Knife|-01.70|+00.79|-00.22" in out and "pickupable" in out
+
+
+def test_written_files_get_the_umask_mode_and_keep_a_replaced_files_mode(tmp_path):
+    """Results are for colleagues too: a new file is 0666 less the umask (0644 under 022), as
+    `open(path, "w")` makes it, not a temporary file's private 0600; a file it replaces keeps
+    its mode; no temporary file is left behind."""
+    import os
+
+    from heron.io import write_atomic
+
+    old = os.umask(0o022)
+    try:
+        fresh = write_atomic(tmp_path / "table.md", "x")
+        private = tmp_path / "log.jsonl"
+        private.write_text("old")
+        private.chmod(0o600)
+        write_atomic(private, "new")
+    finally:
+        os.umask(old)
+    assert fresh.stat().st_mode & 0o777 == 0o644
+    assert private.stat().st_mode & 0o777 == 0o600 and private.read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.jsonl", "table.md"]

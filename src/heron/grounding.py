@@ -41,6 +41,33 @@ def default_work_area(scene: Scene) -> SceneObject:
     return min(counters, key=lambda o: (o.position.floor_distance((cx, cz)), o.id))
 
 
+def work_area_object(scene: Scene, work_area: str | None) -> SceneObject:
+    """The work area a user named (an open surface things can be put on), else the default.
+
+    A receptacle one opens (a Fridge), carries (a Bowl) or switches on (a Microwave) is not
+    a place to gather and cut at, nor is the Floor: each is refused with the scene's options.
+    """
+    if not work_area:
+        return default_work_area(scene)
+    obj = scene.get(work_area)
+    why = (
+        "it is not a receptacle" if not obj.receptacle
+        else "it opens" if obj.openable
+        else "it is carried" if obj.pickupable
+        else "it is switched on and off" if obj.toggleable
+        else "it is the floor" if obj.type == "Floor"
+        else None
+    )
+    if why is not None:
+        surfaces = sorted(o.id for o in scene.objects if o.type == WORK_AREA_TYPE)
+        raise SceneError(
+            f"work area {work_area!r} ({obj.type}) is not a surface to gather things on: {why}; "
+            f"give a {WORK_AREA_TYPE} id (scene {scene.name} has: {', '.join(surfaces[:6]) or 'none'}"
+            f"{', …' if len(surfaces) > 6 else ''}) or leave it out for the one nearest the middle"
+        )
+    return obj
+
+
 def _enclosed(scene: Scene, obj: SceneObject) -> bool:
     return any(scene.get(p).openable for p in obj.parent_receptacles if _known(scene, p))
 
@@ -66,7 +93,7 @@ def choose_instance(scene: Scene, type_name: str, wa: SceneObject) -> SceneObjec
 def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -> dict[str, Grounding]:
     """phi for every sub-task of the graph, binding each object type to one scene object."""
     graph.check_in_scene(scene)
-    wa = scene.get(work_area) if work_area else default_work_area(scene)
+    wa = work_area_object(scene, work_area)
 
     def near_wa(o: SceneObject) -> float:
         return o.position.floor_distance(wa.position)

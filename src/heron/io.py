@@ -153,17 +153,24 @@ def probe_folder(folder: Path, what: str) -> None:
 
 @contextlib.contextmanager
 def atomic_target(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path next to `path`; on success it is renamed over `path`, else removed."""
-    p = Path(path)
-    try:
-        import tempfile
+    """Yield a temporary path next to `path`; on success it is renamed over `path`, else removed.
 
-        fd, name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
+    The file gets the mode a plain `open(path, "w")` would give (0666 less the umask, or the
+    mode of the file it replaces), not `tempfile.mkstemp`'s private 0600: results are
+    meant to be read by colleagues.
+    """
+    p = Path(path)
+    import secrets
+
+    tmp = p.parent / f".{p.name}.{secrets.token_hex(6)}.tmp"
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     except OSError as exc:
         raise OutputPathError(f"cannot write {p}: {exc.strerror or exc}") from None
     os.close(fd)
-    tmp = Path(name)
     try:
+        with contextlib.suppress(FileNotFoundError):
+            os.chmod(tmp, p.stat().st_mode & 0o7777)
         yield tmp
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())

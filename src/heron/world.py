@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from heron.data_tables import data_table
-from heron.grounding import WORK_AREA_TYPE, choose_instance, default_work_area
+from heron.grounding import WORK_AREA_TYPE, choose_instance, work_area_object
 from heron.scene import Scene, SceneObject
 from heron.standins import base_scene_name
 from heron.tasks import Condition, GoalSpec, SubTask
@@ -61,7 +61,7 @@ class World:
 
     @classmethod
     def initial(cls, scene: Scene, work_area: str | None = None) -> World:
-        wa = scene.get(work_area) if work_area else default_work_area(scene)
+        wa = work_area_object(scene, work_area)
         world = cls(scene=scene, work_area=wa.id)
         states = data_table("scene_states.json")["scenes"].get(base_scene_name(scene.name), {})
         open_ids = set(states.get("initially_open", []))

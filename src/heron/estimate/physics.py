@@ -26,7 +26,7 @@ from heron.data_tables import data_table
 from heron.errors import SceneError
 from heron.estimate import Estimate, Note
 from heron.estimate.navigation import NavGrid, nav_grid, navigation_time
-from heron.grounding import Grounding, default_work_area, ground_graph
+from heron.grounding import Grounding, ground_graph, work_area_object
 from heron.problem import AgentTravel, Problem, ProblemAgent, ProblemTask
 from heron.scene import Scene, SceneObject
 from heron.tasks import SubTask, TaskGraph
@@ -109,7 +109,7 @@ class PhysicsEstimator:
 
     def _estimate(self, graph: TaskGraph, scene: Scene, team: Team) -> Estimate:
         grid = nav_grid(scene)
-        wa = scene.get(self.work_area) if self.work_area else default_work_area(scene)
+        wa = work_area_object(scene, self.work_area)
         grounding = ground_graph(graph, scene, wa.id)
         places: dict[str, _Place] = {}
 
