@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import threading
 import time
 
 import pytest
@@ -255,3 +256,51 @@ def test_events_answered_before_fastapi_match_the_route_s_answers(tmp_path):
         assert started.status_code == 200 and started.json()["human"]["current"] == first
         again = c.post(url + "?wait=false", json={"type": "started", "task": first})
         assert again.status_code == 409 and first in again.json()["detail"]
+
+
+def test_a_read_never_waits_for_a_write(tmp_path, monkeypatch):
+    """While an event waits for the disk (the store's writer held up here), a read of the
+    session answers at once, from the last snapshot: the state before that event."""
+    store = EventStore(tmp_path / "c.db")
+    store.create("s", SPEC, time.time())
+    live = LiveSession("s", SPEC, time.time(), store, speed=1.0)
+    disk = threading.Event()
+    write = EventStore._write  # noqa: SLF001
+
+    def held_up(self: EventStore, batch: list) -> None:
+        disk.wait(30)
+        write(self, batch)
+
+    monkeypatch.setattr(EventStore, "_write", held_up)
+    reads = FastReads(None, {"s": live}.get)
+    task = live.session.remaining_for("human")[0]
+
+    async def run() -> tuple[dict, bool, dict]:
+        before = live.version
+        event = asyncio.get_running_loop().create_task(live.apply({"type": "task_started", "task": task}))
+        await asyncio.sleep(0.05)
+        assert not event.done()  # waiting for its write
+        sent: list[dict] = []
+
+        async def send(message: dict) -> None:
+            sent.append(message)
+
+        async def receive() -> dict:
+            return {"type": "http.request", "body": b""}
+
+        scope = {"type": "http", "method": "GET", "path": "/api/sessions/s", "query_string": b""}
+        await asyncio.wait_for(reads(scope, receive, send), 5.0)  # answered with the write still held up
+        read = json.loads(sent[1]["body"])
+        still = not event.done()
+        disk.set()
+        after = json.loads(await event)
+        assert read["version"] == before
+        return read, still, after
+
+    try:
+        read, still, after = asyncio.run(run())
+    finally:
+        disk.set()
+        store.close()
+    assert still and read["human"]["current"] is None
+    assert after["human"]["current"] == task and after["version"] > read["version"]
