@@ -306,3 +306,33 @@ def test_an_agent_on_its_way_is_planned_from_where_it_is_going():
     assert session.events[-1].type == "agent_departed"
     session.start(robot_task, "robot", 7.5, travel=6.5)
     assert "robot" not in session.current_problem().available_from  # it has arrived and works
+
+
+def test_mode_goal_change_changes_every_dish_or_says_it_cannot():
+    """Each dish the simulated person can change their mind about gets a real change (coffee:
+    'also make toast', so the bread ends toasted on a plate); a goal with no line in
+    goal_changes.yaml is an error before any trial runs, not a trial with no change; an
+    LLM's graph, named by the whole utterance, finds its dish's line."""
+    from heron.errors import SimulationError
+    from heron.simulate import goal_change_for
+    from heron.tasks import GoalSpec
+
+    trial = simulate("make coffee", "FloorPlan1", seed=0, mode="goal_change", time_limit=0.5)
+    res = trial.session.results()
+    assert res["goal_changed"] and res["success"]
+    assert {"slice_Bread", "toggle_on_Toaster", "put_Bread_on_Plate"} <= set(trial.session.done)
+    for goal in ("fry an egg", "make coffee and toast"):
+        with pytest.raises(SimulationError, match=r"no goal change is known for .*goal_changes.yaml"):
+            simulate(goal, "FloorPlan1", seed=0, mode="goal_change", time_limit=0.5)
+    llm_named = GoalSpec(dish="to make a salad", utterance="to make a salad")
+    assert goal_change_for(llm_named) == "to make salad with tomato not apple"
+
+
+def test_a_goal_change_line_that_changes_nothing_is_an_error(monkeypatch):
+    """'make a cup of coffee' for a coffee (the line the table had) leaves the goal as it is."""
+    import heron.simulate
+    from heron.errors import SimulationError
+
+    monkeypatch.setattr(heron.simulate, "goal_change_utterance", lambda dish: "make a cup of coffee")
+    with pytest.raises(SimulationError, match="'make a cup of coffee' .* leaves 'coffee' as it is"):
+        simulate("make coffee", "FloorPlan1", seed=0, mode="goal_change", time_limit=0.5)

@@ -313,6 +313,8 @@ def simulate(
     scene = _scene(scene if scene is not None else _trial_scene(goal), goal, standins)
     team = load_team(team) if isinstance(team, str | Path) else (team or default_team())
     graph = decompose(goal, scene)
+    if mode == "goal_change":
+        _check_goal_change(graph, scene)
     config = SessionConfig(time_limit=time_limit)
     calibration = CalibrationStore(store) if store is not None else None
     priors = calibration.priors() if calibration else {}
@@ -340,6 +342,20 @@ def simulate(
 
         write_log(trial.session, log, header=trial.log_header(goal))
     return trial
+
+
+def _check_goal_change(graph: TaskGraph, scene: Scene) -> None:
+    """Mode goal_change must change the goal: its line for the dish, and a change it makes."""
+    from heron.errors import SimulationError
+    from heron.simulate import goal_change_for
+
+    line = goal_change_for(graph.goal)
+    before, after = graph.goal, decompose(line, scene, current=graph.goal).goal
+    if before is not None and after is not None and set(after.conditions) == set(before.conditions):
+        raise SimulationError(
+            f"mode goal_change: the person's change {line!r} (heron/data/goal_changes.yaml) leaves "
+            f"{before.dish!r} as it is; use another --mode or change that line"
+        )
 
 
 #: The paper's benchmark dishes and the name of each one's benchmark kitchen.

@@ -59,6 +59,10 @@ def closest_names(name: str, choices: list[str] | tuple[str, ...], limit: int = 
     return text
 
 
+class SimulationError(HeronError):
+    """A simulated trial cannot be run as asked (e.g. mode goal_change for a goal with no change)."""
+
+
 class SessionError(HeronError):
     """An event does not fit the session's state (e.g. declining a task that is already done)."""
 

@@ -183,10 +183,11 @@ def simulate_human(
     return sorted(events, key=lambda e: e["time"])
 
 
-def goal_change_utterance(dish: str) -> str:
-    """What the simulated human says when changing their mind about `dish`."""
-    table = data_table("goal_changes.yaml")
-    return table.get(dish, f"make {dish}")
+def goal_change_utterance(dish: str) -> str | None:
+    """What the simulated human says when changing their mind about `dish` (None: no line
+    for it in `data/goal_changes.yaml`)."""
+    line = data_table("goal_changes.yaml").get(dish)
+    return None if line is None else str(line)
 
 
 class HumanBehaviour(Protocol):

@@ -15,6 +15,7 @@ for the attended part only; the process then ends by itself.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Generator
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -24,7 +25,10 @@ import simpy
 
 from heron.agents import Team, default_team
 from heron.baselines import Method, get_method
+from heron.data_tables import data_table
 from heron.decompose import DECOMPOSERS
+from heron.decompose.goals import read_goal
+from heron.errors import HeronError, SimulationError
 from heron.estimate import ESTIMATORS, Estimator
 from heron.estimate.physics import PhysicsEstimator
 from heron.estimate.reference import reference_seconds
@@ -34,7 +38,7 @@ from heron.human import HUMAN_MODELS, HumanBehaviour, HumanParams, Mode, TaskDra
 from heron.learning import DurationLearner, Gaussian, HierarchicalLearner, NullLearner
 from heron.scene import Scene
 from heron.session import Session, SessionConfig
-from heron.tasks import SubTask, TaskGraph
+from heron.tasks import GoalSpec, SubTask, TaskGraph
 
 #: A trial never runs longer than this many times its first plan (nor hangs).
 MAX_TIME_FACTOR = 20.0
@@ -179,6 +183,25 @@ def simulate(
     return _trial(graph, scene, config, method, setup)
 
 
+def goal_change_for(goal: GoalSpec | None) -> str:
+    """What the simulated person says to change `goal`: the line of `data/goal_changes.yaml`
+    for its dish, or for the one dish its utterance names (an LLM's graph is named by the
+    whole utterance, "to make a salad"). None for it is an error, never a silent no-op."""
+    dish = goal.dish if goal is not None else None
+    line = goal_change_utterance(dish) if dish else None
+    if line is None and goal is not None:
+        with contextlib.suppress(HeronError):
+            dish = read_goal(goal.utterance or goal.dish).dish
+            line = goal_change_utterance(dish)
+    if line is None:
+        known = ", ".join(data_table("goal_changes.yaml"))
+        raise SimulationError(
+            f"mode goal_change: no goal change is known for {dish or 'a graph without a goal'!r} "
+            f"(heron/data/goal_changes.yaml has one per dish: {known}); use another --mode or add a line"
+        )
+    return line
+
+
 @dataclass(frozen=True)
 class _Setup:
     """What one simulated trial is run with, besides the graph, scene, config and method."""
@@ -202,10 +225,9 @@ def _trial(graph: TaskGraph, scene: Scene, config: SessionConfig, method: Method
     if method.estimator == "truth":
         options = {"kappa": {h: m.kappa for h, m in models.items()}}
     estimator: Estimator = ESTIMATORS.create(method.estimator, **options)
-    if method.knows_future and mode == "goal_change" and graph.goal is not None:
-        graph = DECOMPOSERS.create("recipes").decompose(
-            goal_change_utterance(graph.goal.dish), scene, current=graph.goal
-        )
+    if method.knows_future and mode == "goal_change":
+        line = goal_change_for(graph.goal)
+        graph = DECOMPOSERS.create("recipes").decompose(line, scene, current=graph.goal)
     truth = GroundTruth(graph=graph, scene=scene, team=team)
     learner: DurationLearner = (
         HierarchicalLearner.for_team(team, setup.priors) if method.learns else NullLearner()
@@ -458,9 +480,9 @@ class AgentProcess:
                     )
         if run.method.step_replan and not s.finished():
             s.step_replan(now)
-        if draw.goal_change_after and s.graph.goal is not None and not run.method.knows_future:
+        if draw.goal_change_after and not run.method.knows_future:
             before = len(s.called_off)
-            s.utterance(goal_change_utterance(s.graph.goal.dish), now)
+            s.utterance(goal_change_for(s.graph.goal), now)
             for ex in s.called_off[before:]:
                 run.procs[ex.agent].interrupt("called off")
             run.sync_truth()
