@@ -76,6 +76,21 @@ def test_a_replay_that_differs_names_what_differs(run_cli, tmp_path):
     assert "logged 1.5)" in err
 
 
+def test_a_replay_checks_every_line_not_only_the_results(run_cli, tmp_path):
+    """A re-plan line removed, or its makespan edited, leaves the final results as they were:
+    the replay still finds it, and names the line."""
+    log = tmp_path / "run.jsonl"
+    assert run_cli("simulate", "make a salad", "--seed", "2", "--mode", "pause", "--log", log)[0] == 0
+    lines = log.read_text().splitlines()
+    n = next(i for i, line in enumerate(lines) if json.loads(line)["type"] == "replan" and i > 1)
+    edited = {**json.loads(lines[n]), "makespan": 50.0}
+    for changed in ([*lines[:n], *lines[n + 1 :]], [*lines[:n], json.dumps(edited), *lines[n + 1 :]]):
+        log.write_text("\n".join(changed) + "\n")
+        code, _, err = run_cli("replay", log)
+        assert code == 1 and f"replay DIFFERS from the log at line {n + 1}: replayed" in err, err
+    assert '"makespan": 50.0' in json.dumps(edited)
+
+
 def test_a_log_and_an_export_given_to_the_wrong_replay_say_which_command(run_cli, tmp_path):
     log, export = tmp_path / "run.jsonl", tmp_path / "thor.json"
     assert run_cli("simulate", "make a salad", "--seed", "1", "--log", log)[0] == 0

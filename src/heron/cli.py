@@ -312,14 +312,13 @@ def replay(
     as_json: JsonOpt = False,
 ) -> None:
     """Re-run a logged session from its events and check it ends as logged."""
+    from heron.eventlog import read_log
+
     session, header, logged = api.replay(log)
     _report_trial(session, header["goal"], as_json, None)
-    if logged is not None:
-        now = session.results()
-        differ = [k for k in now if now[k] != logged.get(k)]
-        if not differ:
-            print("replay matches the log", file=sys.stderr)
-            return
+    now = session.results()
+    differ = [k for k in now if now[k] != logged.get(k)]
+    if differ:
         first = differ[0]
         print(
             f"replay DIFFERS from the log in {', '.join(differ)} (e.g. {first}: replayed "
@@ -327,6 +326,22 @@ def replay(
             file=sys.stderr,
         )
         raise typer.Exit(1)
+    # Every line between, too: a re-plan or an event removed or edited in the log.
+    # (Solve times are the machine's, not the run's.)
+    replayed = [e.to_dict() for e in session.events]
+    written = [e.to_dict() for e in read_log(log)[1]]
+    for record in (*replayed, *written):
+        record.pop("solve_seconds", None)
+    if replayed != written:
+        n = next((i for i, (a, b) in enumerate(zip(replayed, written, strict=False)) if a != b), None)
+        where = (
+            f"at line {n + 2}: replayed {_short(replayed[n])}, logged {_short(written[n])}"
+            if n is not None
+            else f"in length: {len(replayed)} events replayed, {len(written)} logged"
+        )
+        print(f"replay DIFFERS from the log {where}", file=sys.stderr)
+        raise typer.Exit(1)
+    print("replay matches the log", file=sys.stderr)
 
 
 def _short(value: object, width: int = 80) -> str:
