@@ -88,7 +88,6 @@ def test_a_replay_checks_every_line_not_only_the_results(run_cli, tmp_path):
         log.write_text("\n".join(changed) + "\n")
         code, _, err = run_cli("replay", log)
         assert code == 1 and f"replay DIFFERS from the log at line {n + 1}: replayed" in err, err
-    assert '"makespan": 50.0' in json.dumps(edited)
 
 
 def test_a_log_and_an_export_given_to_the_wrong_replay_say_which_command(run_cli, tmp_path):

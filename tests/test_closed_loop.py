@@ -333,6 +333,6 @@ def test_a_goal_change_line_that_changes_nothing_is_an_error(monkeypatch):
     import heron.simulate
     from heron.errors import SimulationError
 
-    monkeypatch.setattr(heron.simulate, "goal_change_utterance", lambda dish: "make a cup of coffee")
-    with pytest.raises(SimulationError, match="'make a cup of coffee' .* leaves 'coffee' as it is"):
+    monkeypatch.setattr(heron.simulate, "goal_change_utterance", lambda _dish: "make a cup of coffee")
+    with pytest.raises(SimulationError, match=r"'make a cup of coffee' .* leaves 'coffee' as it is"):
         simulate("make coffee", "FloorPlan1", seed=0, mode="goal_change", time_limit=0.5)
