@@ -291,6 +291,32 @@ def test_serve_robot_errors_are_one_line(tmp_path):
         assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
+def test_serve_on_a_port_in_use_is_one_line_and_creates_nothing(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # where the default heron.db (and its -wal, .key) would go
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code, out, err = run_cli("serve", "--port", port)
+    assert code == 2 and out == ""
+    assert err == (
+        f"error: port {port} on 127.0.0.1 is already in use (another console or server?); "
+        f"choose a free one with --port, e.g. --port {port + 1}\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_serve_with_a_bridge_lacking_rclpy_says_where_rclpy_comes_from(run_cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setitem(sys.modules, "rclpy", None)  # absent, whether or not ROS 2 is installed here
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parent.parent / "examples" / "ros2_bridge"))
+    code, _, err = run_cli("serve", "--port", _free_port(), "--robot", "heron_ros2_bridge:Ros2ActionExecutor")
+    sys.modules.pop("heron_ros2_bridge", None)
+    assert code == 2 and len(err.splitlines()) == 1 and "HERON console on" not in err
+    assert "needs 'rclpy', which is not installed; it comes with ROS 2, not from pip" in err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_an_event_is_answered_at_once_and_its_re_plan_follows(server):
     """The answer to a pause is the plan re-timed to it (its re-plan is still being solved);
     long polling with newer_than sees the re-plan installed; wait=true answers after it."""

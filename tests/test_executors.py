@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import math
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -19,6 +20,7 @@ from heron.simulate import simulate
 from heron.tasks import SubTask
 
 FAST = SessionConfig(time_limit=0.5)
+REPO = Path(__file__).resolve().parent.parent
 HERE = Grounding(start="A", end="B", obj="A")
 
 
@@ -79,6 +81,39 @@ def test_registry_errors_name_the_problem(tmp_path, monkeypatch):
     sys.modules.pop("needs_args", None)
     with pytest.raises(ExecutorError, match=r"is not of the form 'package\.module:attribute'"):
         register("bad", "just_a_name")
+
+
+def test_a_bridge_whose_import_fails_is_one_error_saying_how_to_get_the_module(tmp_path, monkeypatch):
+    """rclpy is imported when the bridge is built and comes from a ROS 2 install, not pip."""
+    monkeypatch.setitem(sys.modules, "rclpy", None)  # absent, whether or not ROS 2 is installed here
+    monkeypatch.syspath_prepend(str(REPO / "examples" / "ros2_bridge"))
+    with pytest.raises(
+        ExecutorError,
+        match=r"executor 'heron_ros2_bridge:Ros2ActionExecutor' needs 'rclpy', which is not installed; "
+        r"it comes with ROS 2, not from pip: source your ROS 2 install first \(source /opt/ros/",
+    ):
+        get_executor("heron_ros2_bridge:Ros2ActionExecutor")
+    (tmp_path / "bridge_at_import.py").write_text("from rclpy.action import ActionClient\nclass B: ...\n")
+    (tmp_path / "bridge_bad_name.py").write_text("from os import no_such_name\nclass B: ...\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(ExecutorError, match=r"needs 'rclpy', which is not installed; it comes with ROS 2"):
+        get_executor("bridge_at_import:B")
+    with pytest.raises(ExecutorError, match="'bridge_bad_name:B' cannot be imported: cannot import name"):
+        get_executor("bridge_bad_name:B")
+    with pytest.raises(
+        ExecutorError, match=r"needs 'no_such_bridge', .*put the folder that holds it on PYTHONPATH"
+    ):
+        get_executor("no_such_bridge:B")
+    for name in ("bridge_at_import", "bridge_bad_name", "heron_ros2_bridge"):
+        sys.modules.pop(name, None)
+
+
+def test_the_ai2thor_executor_on_stand_ins_opens_the_real_kitchen():
+    from heron.executors.ai2thor import AI2ThorExecutor
+
+    thor = AI2ThorExecutor(resolve_scene("FloorPlan1+Flour=Bottle+Sugar=PepperShaker"), backend="fake")
+    assert thor.controller.scene_name == "FloorPlan1"
+    assert thor.ids("Flour|-01.00|+00.90|+00.50") == "Bottle|-01.00|+00.90|+00.50"
 
 
 def test_blocking_adapter_runs_the_coroutine_and_checks_the_answer():

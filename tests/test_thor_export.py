@@ -8,10 +8,12 @@ import json
 
 import pytest
 
-from heron.api import export_ai2thor, resolve_scene
+from heron.api import export_ai2thor, plan, resolve_scene
+from heron.errors import ExecutorError
 from heron.executors.fake_thor import FakeController
-from heron.executors.thor_actions import Goto, Standing
-from heron.executors.thor_stream import open_controller, replay_stream
+from heron.executors.thor_actions import Act, Goto, Standing, intents, knob_for
+from heron.executors.thor_stream import ThorIds, _back_in_place, open_controller, proxies_of, replay_stream
+from heron.tasks import SubTask
 
 #: The four paper tasks on their benchmark scenes, and the other dishes on FloorPlan1.
 CASES = [
@@ -23,6 +25,11 @@ CASES = [
     ("make toast", "FloorPlan1"),
     ("make a fruit bowl", "FloorPlan1"),
     ("make a sandwich", "FloorPlan1"),
+    ("fry an egg", "FloorPlan1"),
+    # stand-ins HERON chooses (`--standins`): relabelled objects of the real kitchen
+    ("make tomato pasta", "FloorPlan1+standins"),
+    ("make chicken with grilled vegetables", "FloorPlan1+standins"),
+    ("bake a cake", "FloorPlan1+standins"),
 ]
 FAR_WORK_AREA = "CounterTop|-01.87|+00.95|-01.21"  # 2.1 m from where FloorPlan1's bowl stands
 
@@ -207,5 +214,134 @@ def test_cli_replays_an_export_and_says_how_to_install_ai2thor(run_cli, tmp_path
 def test_cli_simulation_acted_out_on_the_fake_with_stand_ins(run_cli):
     code, out, _ = run_cli("simulate", "cook chicken with grilled vegetable", "--thor", "fake", "--json")
     assert code == 0, out
+    data = json.loads(out)
+    assert data["success"] and data["execution_failures"] == [] and data["goal_met"]
+
+
+BURNER, KNOB = "StoveBurner|-00.04|+00.92|-02.37", "StoveKnob|-00.02|+00.88|-02.19"  # FloorPlan1's pair
+
+
+@pytest.mark.parametrize(
+    ("case", "heron_scene", "proxies"),
+    [
+        (("make tomato pasta", "FloorPlan1+standins"), "FloorPlan1+Pasta=Bread", {"Pasta": "Bread"}),
+        (
+            ("make chicken with grilled vegetables", "FloorPlan1+standins"),
+            "FloorPlan1+Chicken=Bread",
+            {"Chicken": "Bread"},
+        ),
+        (
+            ("bake a cake", "FloorPlan1+standins"),
+            "FloorPlan1+Flour=Bottle+Sugar=PepperShaker",
+            {"Flour": "Bottle", "Sugar": "PepperShaker"},
+        ),
+    ],
+)
+def test_stand_in_scenes_are_written_for_the_real_kitchen(exports, case, heron_scene, proxies):
+    """The controller gets FloorPlan1 and AI2-THOR's ids; the relabelling stays HERON's."""
+    data = exports[case]
+    assert (data["scene"], data["controller"]["scene"], data["heron_scene"]) == (
+        "FloorPlan1",
+        "FloorPlan1",
+        heron_scene,
+    )
+    assert data["proxies"] == proxies
+    ids = [s["step"].get("objectId", "") for s in data["steps"] if s["type"] == "action"]
+    assert not any(i.split("|")[0] in proxies for i in ids)
+    assert all(i.split("|")[0] in FakeController(scene="FloorPlan1").types for i in ids if i)
+    real = {old for old in proxies.values()}
+    assert real <= {i.split("|")[0] for i in ids}
+
+
+def test_the_ids_of_a_relabelled_scene_map_back_by_its_name():
+    bench = resolve_scene("FloorPlan1:pasta")
+    both = bench.replace(name="FloorPlan1:pasta+Flour=Bottle")
+    assert proxies_of(both) == {"Pasta": "Bread", "Flour": "Bottle"}
+    assert proxies_of(resolve_scene("FloorPlan1")) == {}
+    ids = ThorIds(proxies_of(both))
+    assert ids("Pasta|+00.41|+01.10|+00.35|PastaSliced_1") == "Bread|+00.41|+01.10|+00.35|BreadSliced_1"
+    assert ids("Flour|+01.00|+00.90|-02.00") == "Bottle|+01.00|+00.90|-02.00"
+    assert ids.type_of("Bread|+00.41|+01.10|+00.35|BreadSliced_1") == "BreadSliced"
+    for name in ("FloorPlan1", "FloorPlan1:pasta", "FloorPlan1+Pasta=Bread", "FloorPlan1:pasta+Flour=Bottle"):
+        assert knob_for(name, BURNER) == KNOB
+
+
+def test_a_heating_step_without_a_switch_is_an_error_naming_it():
+    heat = SubTask(verb="heat", obj="Pot", target="StoveBurner")
+    with pytest.raises(ExecutorError, match="Heat_Pot_by_StoveBurner: the Pot is not in or on an appliance"):
+        intents(heat, "Pot|1", None, None, lambda _: (0.0, 0.0))
+    put = SubTask(verb="put_on", obj="Pot", target="StoveBurner")
+    with pytest.raises(ExecutorError, match="put_Pot_on_StoveBurner: no receptacle"):
+        intents(put, "Pot|1", None, None, lambda _: (0.0, 0.0))
+
+
+#: (goal, scene, the process, its seconds in heron/data/cooking_times.yaml)
+PROCESSES = [
+    ("fry an egg", "FloorPlan1", "Heat_Pan_by_StoveBurner", 180.0),
+    ("bake a cake", "FloorPlan1+standins", "Heat_Mug_by_Microwave", 60.0),
+    ("make toast", "FloorPlan1", "toggle_on_Toaster", 120.0),
+    ("make coffee", "FloorPlan1", "toggle_on_CoffeeMachine", 45.0),
+    ("make chicken with grilled vegetables", "FloorPlan1+standins", "Heat_Pot_by_StoveBurner", 900.0),
+    ("make chicken with grilled vegetables", "FloorPlan1+standins", "Heat_Pan_by_StoveBurner", 600.0),
+    ("make tomato pasta", "FloorPlan1+standins", "Heat_Pot_by_StoveBurner", 120.0),
+]
+
+
+@pytest.mark.parametrize(("goal", "scene", "task", "seconds"), PROCESSES, ids=[p[2] for p in PROCESSES])
+def test_an_appliance_stays_on_for_its_process(exports, goal, scene, task, seconds):
+    """Switched on in the task's attended part, off no earlier than the process is over."""
+    data = exports[(goal, scene)]
+    entry = next(e for e in plan(goal, resolve_scene(scene, goal=goal)).schedule.entries if e.task == task)
+    actions = [s for s in data["steps"] if s["type"] == "action"]
+    on = next(s for s in actions if s["task"] == task and s["step"]["action"] == "ToggleObjectOn")
+    switch = on["step"]["objectId"]
+    off = next(
+        s
+        for s in actions
+        if s["t"] > on["t"]
+        and (s["step"]["action"], s["step"].get("objectId")) == ("ToggleObjectOff", switch)
+    )
+    assert entry.start <= on["t"] < entry.end - seconds
+    assert off["t"] - on["t"] >= seconds and off["t"] >= round(entry.end, 3)
+    between = [s for s in actions if on["t"] <= s["t"] < off["t"] and s["step"].get("objectId") == switch]
+    assert [s["step"]["action"] for s in between] == ["ToggleObjectOn"]
+    if task.startswith("Heat_"):  # the heating task itself switches off, at its end
+        assert off["task"] == task and off["t"] == round(entry.end, 3)
+
+
+def test_an_agent_switching_off_mid_task_goes_back_before_its_next_interaction():
+    bowl, knob = Goto("Bowl|1", 1.0, 1.0), Goto("StoveKnob|1", 3.0, 0.0)
+    off = Act("ToggleObjectOff", "StoveKnob|1")
+    items = [
+        (10.0, 0, 0, "pickup_Bowl", bowl),
+        (12.0, 0, 1, "Heat_Pot", knob),
+        (12.0, 0, 2, "Heat_Pot", off),
+        (12.0, 1, 3, "open_Fridge", Goto("Fridge|1", 0.0, 2.0)),
+        (14.0, 0, 4, "pickup_Bowl", Act("PickupObject", "Bowl|1")),
+    ]
+    out = _back_in_place(items)
+    assert out[:4] == items[:4]
+    assert out[4:] == [(14.0, 0, 4, "pickup_Bowl", bowl), items[4]]
+    moved_on = [*items[:3], (14.0, 0, 4, "pickup_Bowl", Goto("Plate|1", 2.0, 2.0))]
+    assert _back_in_place(moved_on) == moved_on  # its next step goes somewhere anyway
+
+
+def test_cli_stand_in_exports_replay_and_simulate_on_the_fake(run_cli, tmp_path):
+    path = tmp_path / "cake.json"
+    code, out, err = run_cli(
+        "export", "bake a cake", "--standins", "--out", path, "--run", "--controller", "fake"
+    )
+    assert code == 0, err
+    assert "[fake] all" in out and "goal holds" in out
+    assert json.loads(path.read_text())["controller"]["scene"] == "FloorPlan1"
+    code, out, err = run_cli("replay-thor", path, "--controller", "fake")
+    assert code == 0 and "goal holds" in out, err
+    code, out, err = run_cli("export", "make tomato pasta", "--scene", "FloorPlan5+standins", "--out", path)
+    assert code == 0, err
+    assert json.loads(path.read_text())["controller"]["scene"] == "FloorPlan5"
+    code, out, err = run_cli(
+        "simulate", "bake a cake", "--scene", "FloorPlan24+standins", "--thor", "fake", "--json"
+    )
+    assert code == 0, err
     data = json.loads(out)
     assert data["success"] and data["execution_failures"] == [] and data["goal_met"]

@@ -21,6 +21,8 @@ from heron.errors import HeronError, OutputPathError
 from heron.io import check_output_path, format_validation_error, printable, probe_folder, write_atomic
 
 if TYPE_CHECKING:
+    import socket
+
     from heron.estimate import Estimate
     from heron.problem import Problem, Schedule
 
@@ -710,13 +712,41 @@ def serve(
     token = os.environ.get("HERON_TOKEN") or None
     if host not in ("127.0.0.1", "localhost", "::1") and not token:
         raise HeronError(f"binding to {host} exposes the console: set HERON_TOKEN to a secret first")
-    executor, team = api.console_robot(robot, agents)
-    login = " (log in with the token at /login)" if token else ""
-    print(f"HERON console on http://{host}:{port}/{login} (events in {db}, robot: {robot})", file=sys.stderr)
-    app_ = create_app(
-        str(db), speed=speed, token=token, executor=executor, team=team, workers=workers, host=host
-    )
-    uvicorn.run(app_, host=host, port=port, log_level="warning")
+    sock = _listen_on(host, port)  # before the banner and the database: a busy port changes nothing
+    try:
+        executor, team = api.console_robot(robot, agents)
+        login = " (log in with the token at /login)" if token else ""
+        banner = f"HERON console on http://{host}:{port}/{login} (events in {db}, robot: {robot})"
+        print(banner, file=sys.stderr)
+        app_ = create_app(
+            str(db), speed=speed, token=token, executor=executor, team=team, workers=workers, host=host
+        )
+        uvicorn.Server(uvicorn.Config(app_, host=host, port=port, log_level="warning")).run(sockets=[sock])
+    finally:
+        sock.close()
+
+
+def _listen_on(host: str, port: int) -> socket.socket:
+    """The console's socket, bound as uvicorn would bind it, or one line saying why it cannot be."""
+    import errno
+    import socket
+
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        if exc.errno == errno.EADDRINUSE:
+            raise HeronError(
+                f"port {port} on {host} is already in use (another console or server?); "
+                f"choose a free one with --port, e.g. --port {port + 1 if port < 65535 else 8000}"
+            ) from None
+        raise HeronError(
+            f"cannot listen on {host}:{port}: {exc.strerror or exc}; choose another --host or --port"
+        ) from None
+    return sock
 
 
 def _check_gantt(path: Path | None) -> None:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
+from heron.data_tables import data_table
 from heron.errors import HeronError, closest_names
 
 T = TypeVar("T")
@@ -114,14 +115,9 @@ class Registry(Generic[T]):
         try:
             found = getattr(importlib.import_module(module), attr)
         except ModuleNotFoundError as exc:
-            hint = (
-                f"install the extra: pip install 'heron-hrc[{entry.extra}]'"
-                if entry.extra
-                else "install the package that provides it"
-            )
-            raise self.error(
-                f"{self.noun} {name!r} needs {exc.name!r}, which is not installed; {hint}"
-            ) from None
+            raise self._missing(name, entry, exc) from None
+        except ImportError as exc:  # a name the module imports from another is not there
+            raise self.error(f"{self.noun} {name!r} cannot be imported: {exc}") from None
         except AttributeError:
             raise self.error(f"{self.noun} {name!r}: {module!r} has no attribute {attr!r}") from None
         return found  # type: ignore[no-any-return]
@@ -138,6 +134,10 @@ class Registry(Generic[T]):
         _check_options(factory, merged, what, self.error)
         try:
             return factory(**merged)
+        except ModuleNotFoundError as exc:  # imported when built (a bridge importing rclpy)
+            raise self._missing(name, entry, exc) from None
+        except ImportError as exc:
+            raise self.error(f"{what} cannot be built: {exc}") from None
         except TypeError as exc:
             if _binds(factory, merged):  # the arguments fit: the error is the factory's own
                 raise
@@ -146,6 +146,22 @@ class Registry(Generic[T]):
                 f"{what} cannot be built with {given}: {exc}; HERON builds it with those alone, so give "
                 "its other settings defaults (or read them from the environment or a file)"
             ) from None
+
+    def _missing(self, name: str, entry: Entry, exc: ModuleNotFoundError) -> HeronError:
+        """The one-line error for a module `name` needs and this Python lacks, with how to get it
+        (heron/data/missing_modules.yaml, else the entry's extra: ROS 2's rclpy is no pip extra)."""
+        top = (exc.name or "a module").split(".")[0]  # the package to get: rclpy for rclpy.action
+        own = isinstance(entry.target, str) and (entry.target.split(":")[0] + ".").startswith(top + ".")
+        hints: dict[str, str] = data_table("missing_modules.yaml")["modules"]
+        if top in hints:
+            hint = hints[top]
+        elif entry.extra:
+            hint = f"install the extra: pip install 'heron-hrc[{entry.extra}]'"
+        elif own:
+            hint = "check the name, or put the folder that holds it on PYTHONPATH"
+        else:
+            hint = "install the package that provides it"
+        return self.error(f"{self.noun} {name!r} needs {top!r}, which is not installed; {hint}")
 
     def _load_entry_points(self) -> None:
         """Add the plug-ins that installed packages declare in this role's entry-point group."""

@@ -32,6 +32,7 @@ from heron.executors.thor_actions import (
 from heron.executors.thor_stream import RENDERING, ThorIds, open_controller, proxies_of
 from heron.grounding import Grounding
 from heron.scene import Scene
+from heron.standins import base_scene_name
 from heron.tasks import SubTask
 from heron.world import piece_type
 
@@ -57,7 +58,7 @@ class AI2ThorExecutor:
         self.standing = Standing(self.scene, reach=visibility_distance)
         if controller is None:
             options = {
-                "scene": self.scene.name.split(":")[0],
+                "scene": base_scene_name(self.scene.name),
                 "agentCount": len(self.agents),
                 "gridSize": 0.25,
                 "snapToGrid": False,

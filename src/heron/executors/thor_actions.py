@@ -16,6 +16,7 @@ from heron.data_tables import data_table
 from heron.errors import ExecutorError
 from heron.estimate.navigation import NavGrid
 from heron.scene import Scene
+from heron.standins import base_scene_name
 from heron.tasks import SubTask
 
 VISIBILITY_DISTANCE = 1.5
@@ -57,18 +58,25 @@ def intents(task: SubTask, obj: str, dest: str | None, switch: str | None, where
         return Goto(object_id, x, z)
 
     if task.verb in ("pickup", "put_in", "put_on"):
-        assert dest is not None
+        if dest is None:
+            raise ExecutorError(f"{task.id}: no receptacle to put the {task.obj} in or on")
         return [goto(obj), Act("PickupObject", obj), goto(dest), Act("PutObject", dest)]
     if task.verb in ("heat", "boil"):
-        assert switch is not None
+        if switch is None:
+            raise ExecutorError(
+                f"{task.id}: the {task.obj} is not in or on an appliance to switch on "
+                f"({', '.join(APPLIANCES)})"
+            )
         return [goto(switch), Act("ToggleObjectOn", switch), Act("ToggleObjectOff", switch)]
     target = switch if task.verb in ("toggle_on", "toggle_off") and switch else obj
     return [goto(target), Act(ACTION_OF[task.verb], target)]
 
 
 def knob_for(scene_name: str, burner: str) -> str | None:
-    """The StoveKnob that switches `burner` (scene data `controls`), if any."""
-    controls = data_table("scene_states.json")["scenes"].get(scene_name.split(":")[0], {}).get("controls", {})
+    """The StoveKnob that switches `burner` (scene data `controls` of the AI2-THOR kitchen the
+    scene comes from: `FloorPlan1` for `FloorPlan1:pasta` or `FloorPlan1+Flour=Bottle`), if any."""
+    states = data_table("scene_states.json")["scenes"].get(base_scene_name(scene_name), {})
+    controls = states.get("controls", {})
     return next((knob for knob, ids in sorted(controls.items()) if burner in ids), None)
 
 

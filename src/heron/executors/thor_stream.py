@@ -8,8 +8,10 @@ primitives are spread over the task's scheduled interval and merged across agent
 into one time-ordered stream with `wait`s, which a controller initialised with the
 header (`agentCount` = the team size) replays action by action.
 
-Stand-ins of a benchmark scene (Chicken played by Bread) are written with the real
-AI2-THOR ids, and the header lists them so the goal can be checked on the real types.
+Stand-ins (Chicken played by Bread in a benchmark scene `FloorPlan1:chicken`, Flour by a
+Bottle in `FloorPlan1+Flour=Bottle`) are written with the real AI2-THOR ids, the
+controller is given the kitchen they come from (`FloorPlan1`), and the header lists them
+so the goal can be checked on the real types.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from heron.executors.thor_actions import (
 from heron.grounding import WORK_AREA_TYPE, Grounding, ground_graph
 from heron.model import Frozen
 from heron.scene import Scene
+from heron.standins import base_scene_name
 from heron.tasks import Condition, SubTask
 from heron.world import StepFailed, World, piece_type
 
@@ -43,11 +46,21 @@ RENDERING = {"renderDepthImage": False, "renderInstanceSegmentation": False, "wi
 
 
 def proxies_of(scene: Scene) -> dict[str, str]:
-    """Stand-in name -> AI2-THOR type for a benchmark scene `FloorPlanN:task` (else empty)."""
-    if ":" not in scene.name:
-        return {}
-    task = data_table("benchmarks/paper.yaml")["tasks"].get(scene.name.split(":", 1)[1], {})
-    return {new: old for old, new in (task.get("proxies") or {}).items()}
+    """HERON type -> AI2-THOR type of every relabelled object, as the scene's name records it.
+
+    A benchmark scene `FloorPlanN:task` has its task's proxies (Chicken played by Bread), a
+    scene with stand-ins `FloorPlan1+Flour=Bottle+…` the ones after `+`; a plain kitchen none.
+    """
+    head, *parts = scene.name.split("+")
+    proxies: dict[str, str] = {}
+    if ":" in head:
+        task = data_table("benchmarks/paper.yaml")["tasks"].get(head.split(":", 1)[1], {})
+        proxies.update({new: old for old, new in (task.get("proxies") or {}).items()})
+    for part in parts:
+        new, sep, old = part.partition("=")
+        if sep and new and old:
+            proxies[new] = old
+    return proxies
 
 
 class ThorIds:
@@ -103,7 +116,13 @@ class _WorldView:
 
     def switch(self, obj_id: str | None) -> str | None:
         if obj_id and self.scene.get(obj_id).type == "StoveBurner":
-            return knob_for(self.scene.name, obj_id)
+            knob = knob_for(self.scene.name, obj_id)
+            if knob is None:
+                raise ExecutorError(
+                    f"no StoveKnob switches {obj_id} in the data of {base_scene_name(self.scene.name)}; "
+                    "AI2-THOR turns a burner on only by its knob (heron/data/scene_states.json, controls)"
+                )
+            return knob
         return obj_id
 
 
@@ -143,14 +162,35 @@ def _timeline(plan, scene: Scene) -> list[tuple[float, int, int, str, Goto | Act
                 f"the plan does not execute in the symbolic world at {t:.2f}s: {exc}"
             ) from None
         steps = _task_intents(task, view, grounding[task.id])
-        # the agent's primitives fill its attended part (an unattended process runs on alone)
+        # the agent's primitives fill its attended part (an unattended process runs on alone);
+        # a heated thing's appliance is switched off when its process is over, at the task's end
+        later = [steps[0], steps.pop()] if task.verb in ("heat", "boil") else []
         span = max(0.0, entry.end - entry.start - plan.problem.task(entry.task).unattended)
-        for j, step in enumerate(steps):
-            items.append(
-                (round(t + j * span / len(steps), 3), agents.index(entry.agent), len(items), task.id, step)
-            )
+        timed = [(t + j * span / len(steps), s) for j, s in enumerate(steps)]
+        timed += [(entry.end, s) for s in later]
+        for when, step in timed:
+            items.append((round(when, 3), agents.index(entry.agent), len(items), task.id, step))
     items.sort(key=lambda i: (i[0], i[1], i[2]))
-    return items
+    return _back_in_place(items)
+
+
+def _back_in_place(
+    items: list[tuple[float, int, int, str, Goto | Act]],
+) -> list[tuple[float, int, int, str, Goto | Act]]:
+    """An agent who went to switch an appliance off in the middle of another of its tasks
+    goes back to where that task had it before its next interaction."""
+    out: list[tuple[float, int, int, str, Goto | Act]] = []
+    at: dict[int, str] = {}  # agent -> the task whose Goto it did last
+    last: dict[tuple[int, str], Goto] = {}
+    for item in items:
+        _, agent, _, task, step = item
+        if isinstance(step, Goto):
+            last[agent, task], at[agent] = step, task
+        elif at.get(agent) != task and (agent, task) in last:
+            out.append((*item[:4], last[agent, task]))
+            at[agent] = task
+        out.append(item)
+    return out
 
 
 def export_stream(plan, scene: Scene) -> dict:
@@ -182,7 +222,7 @@ def export_stream(plan, scene: Scene) -> dict:
             )
             payload = step_payload(Act(step.action, thor, force), i)
         stream.append({"type": "action", "t": t, "agent": agents[i].id, "task": task, "step": payload})
-    base = scene.name.split(":")[0]
+    base = base_scene_name(scene.name)
     controller = {
         "scene": base,
         "agentCount": len(agents),
