@@ -2,7 +2,8 @@
 
 Run: `.venv/bin/python benchmarks/bench_console.py [--sessions 50] [--speeds 10,50]`. For
 each speed it starts `heron serve` on a free loopback port, drives every session as a
-person would (start, done, one pause, one goal change), and prints one table (p50, p90,
+person would (start, done, one pause, one goal change; `--think S`: each event S seconds
+after the state that shows it is due), and prints one table (p50, p90,
 p99, max) of, for each event that asks for a re-plan: posting it to the answer, whose
 schedule is the plan re-timed to the event ("event -> answer"), and posting it to the
 first state whose re-plan covers it, the solver's schedule, read by long polling
@@ -164,7 +165,11 @@ def asked_replan(kind: str, st: dict, answer: dict, before: int) -> bool:
     return bool(answer["replanning"]) and (kind in ALWAYS_REPLAN or not st["replanning"])
 
 
-async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bool:
+async def person(client: Http, goal: str, lat: Latencies, deadline: float, think: float = 0.0) -> bool:
+    """One person's session, each event sent `think` seconds after the state that shows
+    it is due (0: at once, as fast as the server answers: then nearly every person is
+    always waiting for a solve, and the solved re-plan waits about people x a solve's time
+    / workers, Little's law)."""
     t0 = time.perf_counter()
     status, created = await client.request("POST", "/api/sessions", {"goal": goal})
     if status != 201:
@@ -195,6 +200,8 @@ async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bo
         if event is None:
             await asyncio.sleep(0.1)
             continue
+        if think:
+            await asyncio.sleep(think)
         before = len(st["replans"])
         t0 = time.perf_counter()
         status, answer = await client.request("POST", f"/api/sessions/{sid}/events", event)
@@ -214,13 +221,13 @@ async def person(client: Http, goal: str, lat: Latencies, deadline: float) -> bo
     return False
 
 
-async def run(port: int, sessions: int, timeout: float) -> tuple[int, Latencies]:
+async def run(port: int, sessions: int, timeout: float, think: float = 0.0) -> tuple[int, Latencies]:
     lat = Latencies()
     clients = [Http("127.0.0.1", port) for _ in range(sessions)]
     deadline = time.time() + timeout
     watcher = asyncio.get_running_loop().create_task(watch_lag(lat))
     try:
-        ok = await asyncio.gather(*(person(c, "make a salad", lat, deadline) for c in clients))
+        ok = await asyncio.gather(*(person(c, "make a salad", lat, deadline, think) for c in clients))
     finally:
         watcher.cancel()
         for c in clients:
@@ -242,7 +249,7 @@ def cpu(who: int) -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def measure(sessions: int, speed: float, timeout: float) -> tuple[int, Latencies, float]:
+def measure(sessions: int, speed: float, timeout: float, think: float = 0.0) -> tuple[int, Latencies, float]:
     """Serve at `speed`, drive `sessions` people at once; (finished, latencies, wall seconds)."""
     port = free_port()
     db = Path(tempfile.mkdtemp()) / "load.db"
@@ -270,7 +277,7 @@ def measure(sessions: int, speed: float, timeout: float) -> tuple[int, Latencies
                 time.sleep(0.2)
         t0 = time.time()
         try:
-            finished, lat = asyncio.run(run(port, sessions, timeout))
+            finished, lat = asyncio.run(run(port, sessions, timeout, think))
         except (OSError, asyncio.IncompleteReadError, ValueError) as exc:
             log = (db.parent / "server.log").read_text(errors="replace")[-3000:]
             raise SystemExit(f"the load failed ({exc!r}); the server said:\n{log}") from None
@@ -295,6 +302,7 @@ def main() -> None:
     ap.add_argument("--sessions", type=int, default=50)
     ap.add_argument("--speeds", default="10,50", help="session seconds per real second, comma-separated")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds before the load stops")
+    ap.add_argument("--think", type=float, default=0.0, help="seconds a person waits before each event")
     ap.add_argument("--restart", action="store_true", help="measure restart time instead of the load")
     ap.add_argument("--events", type=int, default=10_000, help="stored events of the --restart session")
     args = ap.parse_args()
@@ -318,7 +326,7 @@ def main() -> None:
     notes = []
     for speed in (float(v) for v in args.speeds.split(",")):
         load, server, client = os.getloadavg()[0], cpu(resource.RUSAGE_CHILDREN), cpu(resource.RUSAGE_SELF)
-        finished, lat, wall = measure(args.sessions, speed, args.timeout)
+        finished, lat, wall = measure(args.sessions, speed, args.timeout, args.think)
         server, client = cpu(resource.RUSAGE_CHILDREN) - server, cpu(resource.RUSAGE_SELF) - client
         new = "<= 100 ms" if speed <= 10 else "-"
         rows = (
@@ -330,7 +338,8 @@ def main() -> None:
             ("create a session", lat.create, "-"),
         )
         notes.append(
-            f"{speed:g}x: load average {load:.2f} before, {os.getloadavg()[0]:.2f} after; "
+            f"{speed:g}x (think {args.think:g} s): load average {load:.2f} before, "
+            f"{os.getloadavg()[0]:.2f} after; "
             f"server CPU (with its workers) {server:.1f} s, client CPU {client:.1f} s in {wall:.0f} s, "
             f"client loop lag p99/max {1000 * pct(lat.client_lag, 99):.1f}/"
             f"{1000 * max(lat.client_lag, default=0):.0f} ms; "
