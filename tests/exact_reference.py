@@ -1,11 +1,13 @@
 """An exact makespan by exhaustive search, written apart from HERON's schedulers.
 
 It follows the validator's rules (heron.problem.schedule_violations) and nothing else:
-a running task stays on its agent from `now` for its remaining time; any other task
-starts no sooner than max(its agent's ready time, the end of the agent's previous task)
-plus the travel from the previous task's end location (from the agent's start pose for
-its first task), after all its predecessors and after the previous holder of each of its
-resources.
+a running task stays on its agent from `now` for its remaining time, and holds the agent
+until the attended part of it is over (not at all once released: a process left to run
+on its own); any other task starts no sooner than max(its agent's ready time, when the
+agent's previous task frees it) plus the travel from the previous task's end location
+(from the agent's start pose for its first task), after all its predecessors and after
+the previous holder of each of its resources. A task frees its agent `unattended`
+seconds before its end; it holds its resources to the end.
 
 Search: tasks are placed one by one, each on a capable agent, at the earliest start the
 rules allow given what is placed. Every schedule can be shifted left into one whose tasks,
@@ -40,8 +42,9 @@ def exact_makespan(problem: Problem) -> float | None:
         if ready[run.agent] is None:
             return None  # the validator refuses any task on a never-available agent
         end[run.task] = problem.now + run.remaining
-        free[run.agent] = max(free[run.agent], end[run.task])
-        where[run.agent] = task.end_location
+        if not run.released:
+            free[run.agent] = max(free[run.agent], problem.now + max(0.0, run.remaining - task.unattended))
+            where[run.agent] = task.end_location
         for r in task.resources:
             if r in holder_free:
                 return None  # two running tasks hold one unary resource at once
@@ -73,7 +76,7 @@ def exact_makespan(problem: Problem) -> float | None:
                     continue
                 saved = (free[agent], where[agent], {r: holder_free.get(r) for r in task.resources})
                 end[tid] = start + seconds
-                free[agent], where[agent] = end[tid], task.end_location
+                free[agent], where[agent] = start + max(0.0, seconds - task.unattended), task.end_location
                 for r in task.resources:
                     holder_free[r] = end[tid]
                 place([t for t in left if t != tid], start, max(span, end[tid]))

@@ -1,8 +1,10 @@
 """Every registered scheduler against an independent exact search on generated Problems.
 
 Problems have up to 6 tasks and 2-4 agents (humans and robots), with travel, unary
-resources, done and running tasks, `now` > 0, agents available later than now, and
-tasks that take no time (on every agent, or on some; chains of them start together).
+resources, done and running tasks, `now` > 0, agents available later than now, tasks
+that take no time (on every agent, or on some; chains of them start together), tasks
+whose last part runs on its own (unattended), and running tasks their agent has left to
+run on its own (released; such an agent may have a second running task).
 For every scheduler: the schedule is valid (`solve` validates), never shorter than the
 optimum, OPTIMAL only at the optimum, the lower bound never above the optimum, and
 INFEASIBLE only when no schedule exists. And cpsat's OPTIMAL is the optimum of its whole
@@ -12,6 +14,7 @@ objective (makespan, then imbalance + switches), checked against every assignmen
 from __future__ import annotations
 
 import itertools
+import math
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -48,6 +51,9 @@ def problems(draw: st.DrawFn) -> Problem:
         if loc is not None:
             task["location"] = loc
         task["resources"] = draw(st.lists(st.sampled_from(RESOURCES), max_size=2, unique=True))
+        if draw(st.integers(0, 3)) == 0:  # its last part runs on its own (a pot boiling)
+            shortest = min(task["duration"].values())
+            task["unattended"] = math.floor(shortest * draw(st.sampled_from([0.25, 0.5, 1.0])) * 10) / 10
         tasks.append(task)
     deps = [[f"t{i}", f"t{j}"] for j in range(n) for i in range(j) if draw(st.integers(0, 3)) == 0]
     travel = {}
@@ -64,16 +70,19 @@ def problems(draw: st.DrawFn) -> Problem:
         if preds[t] <= set(done) and draw(st.integers(0, 4)) == 0:
             done.append(t)
     now = draw(st.sampled_from([0.0, 0.0, 5.0, 12.5]))
-    running, busy = [], set()
+    running, busy, holding = [], set(), set()
     for t in tasks:
         if t["id"] in done or not preds[t["id"]] <= set(done) or draw(st.integers(0, 2)) > 0:
             continue
-        free = [a for a in t["duration"] if a not in busy]
+        # released: its agent left it to run on its own, and may have another running task
+        released = draw(st.integers(0, 2)) == 0
+        free = [a for a in t["duration"] if released or a not in busy]
         if free:
             agent = draw(st.sampled_from(free))
-            busy.add(agent)
+            (holding if released else busy).add(agent)
             left = draw(st.one_of(tenths, tenths, st.just(0.0)))
-            running.append({"task": t["id"], "agent": agent, "remaining": left / 2})
+            run = {"task": t["id"], "agent": agent, "remaining": left / 2}
+            running.append({**run, "released": True} if released else run)
     available_from: dict[str, float | None] = {}
     for a in ids:
         choice = draw(st.integers(0, 5))
@@ -81,7 +90,7 @@ def problems(draw: st.DrawFn) -> Problem:
             available_from[a] = now + draw(st.integers(1, 400)) / 10  # later than now
         elif choice == 2:
             available_from[a] = max(0.0, now - 3.0)
-        elif choice == 3 and a not in busy:
+        elif choice == 3 and a not in busy | holding:
             available_from[a] = None
     return Problem.model_validate(
         {

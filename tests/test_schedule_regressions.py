@@ -516,3 +516,110 @@ def test_instant_tasks_in_a_medium_problem(solver):
     s = solve(p, solver, time_limit=2)
     assert s.has_solution
     assert s.lower_bound <= s.makespan + 1e-3
+
+
+H = [{"id": "human", "kind": "human"}]
+
+# Processes left to run on their own and unattended ends, each optimum by hand (and by the
+# exact search).
+UNATTENDED_CASES = {
+    # A new user's re-plan (heron bench, pasta, at 83.263 s): the human slices (11.495 s
+    # left) and has left the pot heating on its own (released, 84.203 s left). Nothing is
+    # left to place: 83.263 + 84.203 = 167.466. CP-SAT took the released heating for an
+    # instant on the human after the slicing, yet fixed at now: INFEASIBLE; so did the
+    # MILP, which made the human do the slicing and the heating one after the other.
+    "sliced_while_the_pot_heats": (
+        {
+            "agents": H,
+            "tasks": [
+                {"id": "slice_Tomato", "duration": {"human": 28.753}, "resources": ["Knife"]},
+                {
+                    "id": "Heat_Pot_by_StoveBurner",
+                    "duration": {"human": 122.268},
+                    "resources": ["StoveBurner|-00.04|+00.92|-02.37"],
+                    "unattended": 120.0,
+                },
+            ],
+            "now": 83.263,
+            "running": [
+                {"task": "slice_Tomato", "agent": "human", "remaining": 11.495},
+                {"task": "Heat_Pot_by_StoveBurner", "agent": "human", "remaining": 84.203, "released": True},
+            ],
+        },
+        167.466,
+    ),
+    # From now = 5: the human does a until 8 while the released heat ends at 6; b (2 s)
+    # after heat waits for the human: 8-10.
+    "new_work_after_the_running_task_not_the_process": (
+        {
+            "agents": H,
+            "tasks": [
+                {"id": "a", "duration": {"human": 10}},
+                {"id": "heat", "duration": {"human": 10}, "unattended": 8.0},
+                {"id": "b", "duration": {"human": 2}},
+            ],
+            "deps": [["heat", "b"]],
+            "now": 5,
+            "running": [
+                {"task": "a", "agent": "human", "remaining": 3},
+                {"task": "heat", "agent": "human", "remaining": 1.0, "released": True},
+            ],
+        },
+        10.0,
+    ),
+    # Two processes left running (stew 6 s, rice 4 s) hold no agent: the human chops at
+    # once, 0-3, and serves after the stew, 6-7. The MILP made the two overlap on the human.
+    "two_processes_left_running_on_one_agent": (
+        {
+            "agents": H,
+            "tasks": [
+                {"id": "stew", "duration": {"human": 8}, "unattended": 7},
+                {"id": "rice", "duration": {"human": 5}, "unattended": 5},
+                {"id": "chop", "duration": {"human": 3}},
+                {"id": "serve", "duration": {"human": 1}},
+            ],
+            "deps": [["stew", "serve"], ["chop", "serve"]],
+            "running": [
+                {"task": "stew", "agent": "human", "remaining": 6, "released": True},
+                {"task": "rice", "agent": "human", "remaining": 4, "released": True},
+            ],
+        },
+        7.0,
+    ),
+    # boil holds the human for its first 2 s: boil 0-10 (free at 2), chop 2-7, serve 10-11.
+    # The MILP held the human for all of boil and proved 16 optimal (chop, boil, serve).
+    "chop_while_it_boils": (
+        {
+            "agents": HR,
+            "tasks": [
+                {"id": "chop", "duration": {"human": 5}},
+                {"id": "boil", "duration": {"human": 10}, "unattended": 8},
+                {"id": "serve", "duration": {"human": 1, "robot": 3}},
+            ],
+            "deps": [["boil", "serve"], ["chop", "serve"]],
+        },
+        11.0,
+    ),
+    # fry frees the human after 1 s but holds the stove to its end: fry 0-4, warm 4-6 (or
+    # warm first, 0-2, fry 2-6). Re-timing (the MILP, capability, layered-lp) put warm at 1,
+    # while fry still held the stove.
+    "the_stove_is_held_to_the_end": (
+        {
+            "agents": H,
+            "tasks": [
+                {"id": "fry", "duration": {"human": 4}, "unattended": 3, "resources": ["Stove"]},
+                {"id": "warm", "duration": {"human": 2}, "resources": ["Stove"]},
+            ],
+        },
+        6.0,
+    ),
+}
+
+
+@pytest.mark.parametrize("solver", solver_names())
+@pytest.mark.parametrize("case", list(UNATTENDED_CASES))
+def test_unattended_and_released_variants(case, solver):
+    data, optimum = UNATTENDED_CASES[case]
+    p = Problem.model_validate(data)
+    assert exact_makespan(p) == pytest.approx(optimum)
+    check(p, optimum, solver, solver in EXACT)

@@ -406,14 +406,18 @@ def sequence_travel(problem: Problem, entries: list[Entry]) -> list[Entry]:
     return out
 
 
-def _kept_order(problem: Problem, order: list[Entry]) -> tuple[Dag, dict[str, str | None]]:
+def _kept_order(
+    problem: Problem, order: list[Entry]
+) -> tuple[Dag, dict[str, str | None], set[tuple[str, str]]]:
     """The dependencies plus an arc from each task to the next on its agent and on each
-    of its resources (in `order`); and each task's predecessor on its agent."""
+    of its resources (in `order`); each task's predecessor on its agent; and the arcs
+    that wait for a task's end: dependencies and resources (held to the end)."""
     running = {r.task: r for r in problem.running}
     prev_on_agent: dict[str, str | None] = {}
     last: dict[str, str] = {}
     last_res: dict[str, str] = {}
     g = Dag((e.task for e in order), problem.open_deps())
+    to_end = set(problem.open_deps())
     for e in order:
         released = e.task in running and running[e.task].released  # a process holds no agent
         prev = prev_on_agent[e.task] = None if released else last.get(e.agent)
@@ -424,8 +428,9 @@ def _kept_order(problem: Problem, order: list[Entry]) -> tuple[Dag, dict[str, st
         for r in problem.task(e.task).resources:
             if r in last_res:
                 g.add_edge(last_res[r], e.task)
+                to_end.add((last_res[r], e.task))
             last_res[r] = e.task
-    return g, prev_on_agent
+    return g, prev_on_agent, to_end
 
 
 def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
@@ -440,8 +445,7 @@ def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
     running = {r.task: r for r in problem.running}
     order = dispatch_order(problem, entries)  # a topological order: the kept orders make no cycle
     agent_of = {e.task: e.agent for e in order}
-    g, prev_on_agent = _kept_order(problem, order)
-    deps = set(problem.deps)
+    g, prev_on_agent, to_end = _kept_order(problem, order)
     start: dict[str, float] = {}
     end: dict[str, float] = {}
     free: dict[str, float] = {}  # when the task's agent is free again
@@ -460,7 +464,7 @@ def retime(problem: Problem, entries: list[Entry]) -> list[Entry]:
         ready = problem.ready_time(agent) or 0.0
         at = max(free[prev] if prev else ready, ready) + travel[tid]
         for p in g.predecessors(tid):
-            if p != prev or (p, tid) in deps:  # a dependency waits for the end, unattended part too
+            if p != prev or (p, tid) in to_end:  # dependencies and resources wait for the end
                 at = max(at, end[p])
         start[tid] = at
         end[tid] = at + task.duration[agent]

@@ -695,6 +695,8 @@ class _Model:
             for res in task.resources:
                 holders.setdefault(res, []).append(task.id)
         for (z, agent), held in list(self.held.items()):
+            if z in self.running:  # at now, before every new task; beside the other running ones
+                continue
             instant_on_agent = held == 0 and agent not in self.chains
             instant_on_resource = self.dur[z, agent] == 0 and bool(p.task(z).resources)
             if not (instant_on_agent or instant_on_resource):

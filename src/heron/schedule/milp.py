@@ -12,6 +12,11 @@ to it, which binds tasks on different agents into index order. Here each pair's
 disjunction is relaxed by M*(2 - x[i,a] - x[j,a]), the standard formulation, so it
 binds only when both tasks are on agent a.
 
+A second: an agent is held only for the attended part of a task (its duration less the
+`unattended` process at its end, which the paper does not have), so the disjunctions
+order starts and the ends of those parts; a running process its agent has left
+(`released`) holds no agent at all. Resources stay held to the completion c.
+
 Travel is folded into durations as the paper does (each task's time includes the
 navigation from the agent's start to the task); the answer is then re-timed with the
 problem's real travel between consecutive tasks, so the returned schedule is valid.
@@ -161,19 +166,29 @@ def _model(
             h.addConstr(s[task.id] == problem.now)
     for a, b in problem.open_deps():
         h.addConstr(s[b] - c[a] >= 0)
+    released = {r.task for r in problem.running if r.released}  # processes hold no agent
     for agent in ready:
-        mine = [t.id for t in tasks if (t.id, agent) in x]
+        mine = [t.id for t in tasks if (t.id, agent) in x and t.id not in released]
+        held = {t: _held(problem, t, agent, dur[t, agent]) for t in mine}
         run = problem.running_on(agent)
         if run is not None:  # its running task first (an instant task at now after it too)
             for i in (t for t in mine if t != run.task):
-                h.addConstr(s[i] - c[run.task] + big_m * (1 - x[i, agent]) >= 0)
+                h.addConstr(s[i] - s[run.task] + big_m * (1 - x[i, agent]) >= held[run.task])
             mine.remove(run.task)
-        _add_agent_disjunctions(h, mine, agent, x, s, c, big_m)
+        _add_agent_disjunctions(h, mine, agent, x, s, held, big_m)
         if ready[agent] > 0:
             for i in (t.id for t in tasks if (t.id, agent) in x and t.id not in running):
                 h.addConstr(s[i] - ready[agent] + big_m * (1 - x[i, agent]) >= 0)
     _add_resource_disjunctions(h, problem, s, c, big_m)
     return x, s, {**c, "Cmax": cmax}
+
+
+def _held(problem: Problem, tid: str, agent: str, seconds: float) -> float:
+    """Seconds `tid` holds `agent` from its start: `seconds` less the part that runs on
+    its own (for a running task, until `released_at`)."""
+    if problem.find_running(tid) is not None:
+        return problem.released_at(tid, agent, problem.now) - problem.now
+    return max(0.0, seconds - problem.task(tid).unattended)
 
 
 def _add_agent_disjunctions(
@@ -182,15 +197,16 @@ def _add_agent_disjunctions(
     agent: str,
     x: dict[tuple[str, str], Any],
     s: dict[str, Any],
-    c: dict[str, Any],
+    held: dict[str, float],
     big_m: float,
 ) -> None:
-    """Two tasks both on `agent` do not overlap: y orders them (relaxed unless both are on it)."""
+    """Two tasks both on `agent` do not overlap while they hold it (an unattended end
+    does not): y orders them (relaxed unless both are on it)."""
     for n, i in enumerate(mine):
         for j in mine[n + 1 :]:
             y = h.addBinary(name=f"y[{i},{j},{agent}]")
             both = 2 - x[i, agent] - x[j, agent]
-            h.addConstr(s[i] - c[j] + big_m * (1 - y) + big_m * both >= 0)
-            h.addConstr(s[j] - c[i] + big_m * y + big_m * both >= 0)
+            h.addConstr(s[i] - s[j] + big_m * (1 - y) + big_m * both >= held[j])
+            h.addConstr(s[j] - s[i] + big_m * y + big_m * both >= held[i])
             h.addConstr(y - x[i, agent] <= 0)
             h.addConstr(y - x[j, agent] <= 0)
