@@ -4,6 +4,7 @@ import pytest
 
 from heron.cli import schedule_lines
 from heron.problem import Schedule, load_problem, schedule_violations
+from heron.schedule import solver_names
 from tests.conftest import EXAMPLES
 
 
@@ -213,3 +214,36 @@ def test_written_files_get_the_umask_mode_and_keep_a_replaced_files_mode(tmp_pat
     assert fresh.stat().st_mode & 0o777 == 0o644
     assert private.stat().st_mode & 0o777 == 0o600 and private.read_text() == "new"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.jsonl", "table.md"]
+
+
+FREE_AT = {
+    "agents": [{"id": "human", "kind": "human"}, {"id": "robot", "kind": "robot"}],
+    "tasks": [
+        {"id": "heat", "duration": {"human": 10}, "unattended": 8},
+        {"id": "stew", "duration": {"robot": 12}, "unattended": 8},
+        {"id": "boil", "duration": {"human": 10}, "unattended": 8},
+        {"id": "serve", "duration": {"human": 1}},
+    ],
+    "deps": [["heat", "serve"], ["stew", "serve"], ["boil", "serve"]],
+    "now": 5,
+    "running": [
+        {"task": "heat", "agent": "human", "remaining": 1, "released": True},
+        {"task": "stew", "agent": "robot", "remaining": 11},
+    ],
+}
+
+
+@pytest.mark.parametrize("solver", solver_names())
+def test_free_at_is_when_the_agent_is_free_of_the_task(run_cli, tmp_path, solver):
+    # From now = 5: the human has left heat (1 s left) to run on its own, so is free of it
+    # now, not at its end minus its 8 unattended seconds (-2); the robot's stew has 11 s
+    # left, the last 8 on its own: free at 8; boil holds the human for its first 2 s.
+    path = _write(tmp_path, "p.json", json.dumps(FREE_AT))
+    code, out, err = run_cli("solve", path, "--solver", solver)
+    assert code == 0, err
+    rows = {r.split(" | ")[0][2:]: r for r in out.splitlines() if r.startswith("- ")}
+    assert rows["heat"] == "- heat | human | 5.00 → 6.00  (free at 5.00s; it runs on its own)"
+    assert rows["stew"] == "- stew | robot | 5.00 → 16.00  (free at 8.00s; it runs on its own)"
+    start = float(rows["boil"].split(" | ")[2].split(" → ")[0])
+    assert rows["boil"].endswith(f"(free at {start + 2:.2f}s; it runs on its own)")
+    assert "free at" not in rows["serve"]

@@ -155,9 +155,8 @@ def schedule_lines(schedule: Schedule, now: float = 0.0, problem: Problem | None
     )
     for e in sorted(schedule.entries, key=lambda e: (e.start, e.agent, e.task)):
         travel = f"  (travel {e.travel:.2f}s)" if e.travel > 0 else ""
-        found = problem.find_task(e.task) if problem is not None else None
-        alone = found.unattended if found is not None else 0.0
-        free = f"  (free at {e.end - alone:.2f}s; it runs on its own)" if alone > 0 else ""
+        at = problem.free_of(e) if problem is not None and problem.find_task(e.task) is not None else e.end
+        free = f"  (free at {at:.2f}s; it runs on its own)" if round(at, 2) < round(e.end, 2) else ""
         span = f"{e.start:.2f} → {e.end:.2f}"
         lines.append(f"- {printable(e.task)} | {printable(e.agent)} | {span}{travel}{free}")
     return lines
@@ -759,7 +758,7 @@ def _maybe_gantt(schedule: Schedule, problem: Problem, path: Path | None, quiet:
         return
     from heron.viz import gantt
 
-    processes = {t.id: t.unattended for t in problem.tasks if t.unattended > 0}
+    processes = {e.task: e.end - free for e in schedule.entries if (free := problem.free_of(e)) < e.end}
     written = gantt(schedule, path, kinds={a.id: a.kind for a in problem.agents}, unattended=processes)
     if not quiet:
         _print_lines([f"Gantt chart written to {written}"])

@@ -316,6 +316,11 @@ class Problem(Frozen):
             return self.now + attended
         return start + self.task(task).attended(agent)
 
+    def free_of(self, entry: Entry) -> float:
+        """When `entry`'s agent is free of it: after its attended part (for a process the
+        agent has left running, now), never before the entry starts nor after it ends."""
+        return min(entry.end, max(entry.start, self.released_at(entry.task, entry.agent, entry.start)))
+
     def to_json(self) -> str:
         return self.model_dump_json(indent=2, exclude_defaults=True)
 
