@@ -323,6 +323,11 @@ GRAPHS = [
     graph_case("is-list", GRAPH["tasks"], "json object"),
     graph_case("duplicate", mutated(GRAPH, ("tasks", 1), "pickup_Knife"), "appears twice"),
     graph_case("lowercase-object", mutated(GRAPH, ("tasks", 0), "pickup_knife"), "object type"),
+    graph_case(
+        "put-in-itself",
+        {"tasks": ["pickup_Apple", "put_Apple_in_Apple"], "dependencies": []},
+        "sub-task 'put_Apple_in_Apple': the Apple cannot be put in itself",
+    ),
     Case(
         "graph-too-many",
         ["plan", "--graph", "g.json"],

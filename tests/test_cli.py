@@ -61,6 +61,19 @@ def test_a_graph_that_cannot_run_as_scheduled_is_said_so(run_cli, tmp_path):
     assert code == 0 and "as scheduled" not in err  # HERON's own graphs run as scheduled
 
 
+def test_a_step_the_kitchen_cannot_do_is_said_so(run_cli, tmp_path):
+    """AI2-THOR cannot switch a Fridge on: a note names the step (whatever the order of the
+    steps), and the schedule is still printed; the slice before its pickup ends gets one too."""
+    graph = {"tasks": ["pickup_Apple", "slice_Apple", "toggle_on_Fridge"], "dependencies": []}
+    code, out, err = run_cli("plan", "--graph", _write(tmp_path, "g.json", json.dumps(graph)))
+    assert code == 0 and "Makespan" in out and "toggle_on_Fridge |" in out
+    notes = [line for line in err.splitlines() if line.startswith("note:")]
+    assert len(notes) == 2, err
+    assert any("toggle_on_Fridge: a Fridge cannot be switched on or off" in n for n in notes)
+    assert any("remove or replace the step" in n for n in notes)
+    assert any("slice_Apple: the Apple has not been fetched" in n for n in notes)
+
+
 def test_a_replay_that_differs_names_what_differs(run_cli, tmp_path):
     log = tmp_path / "run.jsonl"
     code, _, err = run_cli("simulate", "make a salad", "--seed", "2", "--log", log)

@@ -11,7 +11,7 @@ from heron.human import HUMAN_MODELS, HumanModel, simulate_human
 from heron.session import Session, SessionConfig
 from heron.simulate import simulate as run_trial
 from heron.tasks import SubTask
-from heron.world import StepFailed, World
+from heron.world import StepFailed, StepImpossible, World
 
 TASKS = ["salad", "baking", "chicken", "pasta"]
 MODES = ["none", "pause", "goal_change"]
@@ -41,6 +41,22 @@ def test_world_preconditions_name_the_reason(fp1):
     w.finish(SubTask.parse("put_Mug_in_Microwave"))
     with pytest.raises(StepFailed, match="close the Microwave before heating"):
         w.check(SubTask.parse("Heat_Mug_by_Microwave"))
+
+
+def test_a_step_no_state_allows_is_refused_as_such(fp1):
+    # AI2-THOR cannot switch a Fridge on, nor open a Tomato: in no state of the kitchen.
+    w = World.initial(fp1)
+    for name, fragment in (
+        ("toggle_on_Fridge", "a Fridge cannot be switched on or off"),
+        ("toggle_off_Fridge", "a Fridge cannot be switched on or off"),
+        ("open_Tomato", "a Tomato cannot be opened or closed"),
+    ):
+        with pytest.raises(StepImpossible, match=f"{name}: {fragment}"):
+            w.check(SubTask.parse(name))
+    w.check(SubTask.parse("toggle_on_Toaster"))  # a Toaster can
+    with pytest.raises(StepFailed) as err:
+        w.check(SubTask.parse("slice_Tomato"))
+    assert not isinstance(err.value, StepImpossible)  # fetching the tomato first would do
 
 
 def test_algorithm1_draws_by_hand():

@@ -42,6 +42,9 @@ def test_verbs_are_case_insensitive_and_normalised():
         ("slice_tomato", "not an AI2-THOR object type"),
         ("pickup_Knife_Fork", "exactly one object"),
         ("Heat_Mug_in_Microwave", "heat needs the form"),
+        ("put_Apple_in_Apple", "the Apple cannot be put in itself"),
+        ("put_Plate_on_Plate_2", "the Plate cannot be put on itself"),
+        ("Heat_Pot_by_Pot", "the Pot cannot be heated by itself"),
     ],
 )
 def test_bad_names_say_what_is_wrong(name, fragment):

@@ -89,9 +89,10 @@ def _runs_as_scheduled(
 ) -> tuple[str, ...]:
     """Play the schedule in the symbolic world (each task starting when scheduled, after what
     has finished by then) and say of each step that could not run there why (a put before
-    its pickup, when the graph lacks that dependency; a knife in a drawer nobody opens), so
-    that a plan of a hand-written graph never looks valid when it is not."""
-    from heron.world import StepFailed, World
+    its pickup, when the graph lacks that dependency; a knife in a drawer nobody opens; a
+    step no state allows, such as switching on a Fridge), so that a plan of a hand-written
+    graph never looks valid when it is not."""
+    from heron.world import StepFailed, StepImpossible, World
 
     if not schedule.has_solution:
         return ()
@@ -104,6 +105,10 @@ def _runs_as_scheduled(
             done += 1
         try:
             world.check(graph.get(e.task))
+        except StepImpossible as exc:
+            problems.append(
+                f"in {scene.name}, {exc}: no order of the steps runs it; remove or replace the step"
+            )
         except StepFailed as exc:
             problems.append(
                 f"as scheduled in {scene.name}, at {e.start:.2f} s {exc} (the graph lacks a step "

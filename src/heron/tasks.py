@@ -130,6 +130,12 @@ class SubTask(Frozen):
                     f"sub-task {name!r}: {part!r} is not an AI2-THOR object type "
                     f"(CamelCase letters, e.g. Tomato, StoveBurner){hint}"
                 )
+        if target is not None and obj == target:
+            how = {"put_in": "put in", "put_on": "put on"}.get(verb, "heated by")
+            raise TaskError(
+                f"sub-task {name!r}: the {obj} cannot be {how} itself; name another "
+                f"{'receptacle' if verb.startswith('put') else 'appliance'}"
+            )
         return cls(verb=verb, obj=obj, target=target, index=index)
 
     def check_in_scene(self, scene: Scene) -> None:

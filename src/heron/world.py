@@ -42,6 +42,11 @@ class StepFailed(Exception):
     """A sub-task's precondition does not hold; the message says which and why."""
 
 
+class StepImpossible(StepFailed):
+    """A sub-task no state of the kitchen allows (switching on a Fridge, which AI2-THOR
+    cannot toggle): no order of the steps makes it run."""
+
+
 @dataclass
 class World:
     """Mutable state of one kitchen during one run; `copy()` for what-if checks."""
@@ -111,9 +116,16 @@ class World:
     def _openable(self, type_name: str) -> bool:
         return self.scene.has_type(type_name) and any(o.openable for o in self.scene.of_type(type_name))
 
+    def _toggleable(self, type_name: str) -> bool:
+        return self.scene.has_type(type_name) and any(o.toggleable for o in self.scene.of_type(type_name))
+
     def check(self, task: SubTask) -> None:
-        """Raise StepFailed if `task` cannot start now."""
+        """Raise StepFailed if `task` cannot start now (StepImpossible if it never can)."""
         t, o, r = task.id, task.obj, task.target
+        if task.verb in ("open", "close") and not self._openable(o):
+            raise StepImpossible(f"{t}: a {o} cannot be opened or closed")
+        if task.verb in ("toggle_on", "toggle_off") and not self._toggleable(o):
+            raise StepImpossible(f"{t}: a {o} cannot be switched on or off (AI2-THOR cannot toggle it)")
         if o in self.busy:
             raise StepFailed(f"{t}: the {o} is being used by {self.busy[o]}")
         shut = self._enclosed(o)
@@ -135,8 +147,6 @@ class World:
             raise StepFailed(f"{t}: the {o} is already open")
         if task.verb == "close" and o not in self.opened:
             raise StepFailed(f"{t}: the {o} is not open")
-        if task.verb in ("open", "close") and not self._openable(o):
-            raise StepFailed(f"{t}: a {o} cannot be opened or closed")
         if task.verb == "toggle_on" and o in self.switched_on:
             raise StepFailed(f"{t}: the {o} is already on")
         if task.verb == "toggle_off" and o not in self.switched_on:
