@@ -305,3 +305,17 @@ def test_random_words_are_understood_fully_or_reported(words):
     only_objects = {t for w in words if readings[w] == {"obj"} for _, t in lexicon()[w]}
     assert only_objects <= in_goal, (text, only_objects - in_goal)
     assert goal.conditions
+
+
+def test_nothing_said_is_dropped_extra_repeats_and_symbols():
+    """'extra tomato' in a salad that has one: counted as two (the one-per-type note says so);
+    a dish named twice is counted as the dish twice, not each ingredient twice; an emoji or
+    an accented word is reported, not silently removed; '+' and '&' read as 'and'."""
+    assert dict(read_goal("make a salad with extra tomato").quantities) == {"Tomato": 2}
+    twice = read_goal("make a salad and a salad")
+    assert dict(twice.quantities) == {"salad": 2} and twice.dishes == ("salad",)
+    assert dict(read_goal("make two salads and a salad").quantities) == {"salad": 3}
+    for utterance, named in (("make a salad 🥗", "'🥗'"), ("make a café", "'café'")):
+        with pytest.raises(NotUnderstood, match=f"did not understand {named}"):
+            read_goal(utterance)
+    assert read_goal("salad + coffee").dishes == read_goal("salad & coffee").dishes == ("salad", "coffee")

@@ -15,6 +15,7 @@ the parse with the words not understood and the closest known ones.
 from __future__ import annotations
 
 import re
+import unicodedata
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
@@ -105,9 +106,16 @@ def _lemma(word: str) -> str:
 
 
 def tokenize(utterance: str) -> list[str]:
+    """Lower-case words; punctuation separates them, '&' and '+' read as 'and'. A symbol
+    (an emoji, '°') is a word of its own, so it is reported as not understood, not dropped."""
     text = utterance.lower().replace("'", "").replace("\u2019", "")
+    text = re.sub(r"[&+]", " and ", text)
     text = re.sub(r"[,;]", " , ", text)
-    return [w for w in re.sub(r"[^a-z0-9, ]+", " ", text).split() if w]
+    kept = []
+    for ch in text:
+        kind = unicodedata.category(ch)
+        kept.append(ch if ch.isalnum() or ch in ", " else f" {ch} " if kind.startswith("S") else " ")
+    return "".join(kept).split()
 
 
 def read_phrases(utterance: str) -> list[Word]:
@@ -263,6 +271,8 @@ class _Reader:
     def _on_add(self, value: Any, w: Word) -> None:
         if self.pending == "replace":
             self.pending = "replacing"
+        if w.text in ("extra", "more") and self.number is None:
+            self.number = 2  # "extra tomato": one more than one, said in the one-per-type note
         self._modify("add")
 
     def _on_remove(self, value: Any, w: Word) -> None:
@@ -428,6 +438,20 @@ def _route_changes(orders: list[DishOrder]) -> None:
                 fit.include.append(item)
 
 
+def _merge_repeats(orders: list[DishOrder], quantities: dict[str, int]) -> list[DishOrder]:
+    """A dish named twice ("a salad and a salad") is one dish asked for twice: counted like
+    "two salads" (one of each dish), not as two of each of its ingredients."""
+    merged: dict[str, DishOrder] = {}
+    for order in orders:
+        first = merged.setdefault(order.name, order)
+        if first is not order:
+            first.include += order.include
+            first.exclude += order.exclude
+            first.only = first.only or order.only
+            quantities[order.name] = quantities.get(order.name, 1) + 1
+    return list(merged.values())
+
+
 def _count_shared(per_dish: list[list[Condition]], quantities: dict[str, int]) -> None:
     """An object two dishes named together both use ("toast and a sandwich": the bread) is one
     object (one per type): counted like "two breads", so the note says so."""
@@ -502,6 +526,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         raise NotUnderstood(
             f"did not understand {utterance!r}: it names no dish ({', '.join(recipes())}) and no command"
         )
+    orders = _merge_repeats(orders, reader.quantities)
     _route_changes(orders)
     per_dish = [dish_conditions(order, current) for order in orders]
     _count_shared([conds for conds, _ in per_dish], reader.quantities)
