@@ -352,3 +352,25 @@ def test_a_goal_change_line_that_changes_nothing_is_an_error(monkeypatch):
     monkeypatch.setattr(heron.simulate, "goal_change_utterance", lambda _dish: "make a cup of coffee")
     with pytest.raises(SimulationError, match=r"'make a cup of coffee' .* leaves 'coffee' as it is"):
         simulate("make coffee", "FloorPlan1", seed=0, mode="goal_change", time_limit=0.5)
+
+
+def test_the_results_say_the_goal_changed_and_what_it_is_now_when_a_re_plan_serves_several_triggers():
+    """A driver that solves elsewhere (the console) installs one re-plan for what came in
+    meanwhile ('performance+goal_change'): the goal change is still one."""
+    from heron.agents import default_team
+    from heron.session import solve_for
+
+    scene = benchmark_scene("salad")
+    graph = RecipeDecomposer().decompose("make a salad", scene)
+    s = Session(scene=scene, team=default_team(), graph=graph, config=SessionConfig(time_limit=0.5))
+    assert s.results()["goal"] == s.results()["first_goal"] == "make a salad"
+    s.deferred = True
+    s.pending.append("performance")
+    s.utterance("no apple", 1.0)
+    s.utterance("also make coffee", 2.0)
+    assert s.pending == ["performance", "goal_change", "goal_change"]
+    s.install("+".join(dict.fromkeys(s.pending)), solve_for(s.config, *s.plan_request()))
+    res = s.results()
+    assert [r.trigger for r in s.replans] == ["initial", "performance+goal_change"]
+    assert res["goal_changed"] and res["first_goal"] == "make a salad"
+    assert res["goal"] == "make salad and coffee with lettuce, tomato, without apple"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 
+import networkx as nx
 import pytest
 
 from heron import api
@@ -30,6 +31,15 @@ def session(salad) -> Session:
 
 def on(s: Session, agent: str) -> set[str]:
     return {e.task for e in s.schedule.entries if e.agent == agent}
+
+
+def do_before(s: Session, task: str) -> None:
+    """Everything `task` waits for, done one at a time by its planned agent."""
+    before = nx.ancestors(s.graph.digraph(), task)
+    for t in [t for t in s.graph.ids() if t in before]:
+        agent = s.schedule.entry(t).agent
+        assert s.start(t, agent, s.now), s.failures
+        s.finish(agent, s.now + 5.0)
 
 
 def test_declined_task_goes_to_the_robot_and_never_comes_back(salad):
@@ -69,7 +79,10 @@ def test_declining_a_human_only_task_asks_a_plain_question_and_holds_it(salad):
     # slice_Tomato needs a knife (robots may not) and put_Tomato_in_Bowl waits on it
     assert q.tasks == ("slice_Tomato", "put_Tomato_in_Bowl")
     assert q.conditions == ("Tomato sliced", "Tomato in Bowl")
-    assert "nobody else can do it" in q.text and "knife" in q.text and "'drop'" in q.text
+    assert "nobody else can do it" in q.text and "knife" in q.text
+    # the answers the console's buttons give ("Drop that part", "I will do it after all")
+    assert q.text.startswith("The person declined slice_Tomato")
+    assert "Drop that part of the goal" in q.text and q.text.endswith("will the person do it after all?")
     planned = {e.task for e in s.schedule.entries}
     assert s.schedule.has_solution and not planned & set(q.tasks)
     assert "slice_Lettuce" in planned  # the rest of the goal is still planned
@@ -98,6 +111,30 @@ def test_answer_keep_gives_the_task_back(salad):
     s.answer("slice_Tomato", drop=False, t=1.0)
     assert not s.questions and "slice_Tomato" not in s.declined["human"]
     assert s.schedule.entry("slice_Tomato").agent == "human"
+
+
+def test_doing_a_declined_task_takes_it_back_as_keep_would(salad):
+    s = session(salad)
+    s.decline("human", "slice_Tomato", 0.0)
+    assert "put_Tomato_in_Bowl" not in {e.task for e in s.schedule.entries}  # held by the question
+    do_before(s, "slice_Tomato")
+    assert s.start("slice_Tomato", "human", s.now)  # not answered: the person just does it
+    assert not s.questions and "slice_Tomato" not in s.declined["human"]
+    assert s.replans[-1].trigger == "decline" and s.results()["declined"] == []
+    assert "put_Tomato_in_Bowl" in {e.task for e in s.schedule.entries}  # back in the plan
+    s.finish("human", s.now + 5.0)
+    assert "put_Tomato_in_Bowl" in s.remaining_for("human") + s.remaining_for("robot")
+    assert s.results()["questions"] == []
+
+
+def test_a_robot_doing_a_task_the_person_declined_keeps_the_decline(salad):
+    s = session(salad)
+    task = next(t for t in sorted(on(s, "human")) if "robot" in s.problem.task(t).duration)
+    s.decline("human", task, 0.0)
+    assert not s.questions
+    do_before(s, task)
+    assert s.start(task, "robot", s.now)
+    assert task in s.declined["human"]  # the robot took it as planned: the person's decline stands
 
 
 def test_bad_declines_are_refused_with_the_reason(salad):

@@ -58,14 +58,17 @@ def goal_without(
     return TaskGraph(tasks=tasks, deps=deps, goal=goal), unmet
 
 
-def question_text(task: str, agent: str, reasons: list[str], tasks: list[str], conditions: list[str]) -> str:
-    """Plain words: who declined what, why nobody else can, and what dropping it would cost."""
+def question_text(task: str, person: str, reasons: list[str], tasks: list[str], conditions: list[str]) -> str:
+    """Plain words: who declined what, why nobody else can, and what dropping it would cost.
+
+    It asks the two answers the console's buttons give ("Drop that part", "I will do it
+    after all"); `person` is how the person is named ("the person", "the person 'ann'")."""
     why = "; ".join(reasons) if reasons else "no other agent can do it"
     lose = ", ".join(conditions) if conditions else "nothing the goal asks for"
     also = [t for t in tasks if t != task]
     after = f" and what waits on it ({', '.join(also)})" if also else ""
     return (
-        f"{agent} declined {task}, and nobody else can do it ({why}). "
-        f"Drop {task}{after} from the goal, giving up: {lose}? "
-        f"Answer 'drop' to change the goal, or 'keep' if {agent} will do it after all."
+        f"{person[:1].upper()}{person[1:]} declined {task}, and nobody else can do it ({why}). "
+        f"Drop that part of the goal ({task}{after}), giving up: {lose}? "
+        f"Or will {person} do it after all?"
     )

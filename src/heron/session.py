@@ -533,10 +533,22 @@ class Session:
             return False
         planned = self.planned_duration(task, agent)
         self.running[agent] = Executed(task, agent, t, travel=ev.travel, planned=planned, estimate=planned)
+        if self._take_back(agent, task):
+            if "decline" in self.config.replan_on:
+                self._replan("decline")  # what the decline held returns to the plan
+            return True
         meant = next((e.agent for e in self.schedule.entries if e.task == task), agent)
         if meant != agent and "performance" in self.config.replan_on:
             self._replan("performance")  # someone took another agent's task: that agent's plan changes
         return True
+
+    def _take_back(self, agent: str, task: str) -> bool:
+        """Doing a task counts as taking back its decline, as answering 'keep' would: the
+        decline is withdrawn and the question about it goes. True if there was either."""
+        declined = task in self.declined.get(agent, set())
+        if declined:
+            self.declined[agent].discard(task)
+        return self.questions.pop(task, None) is not None or declined
 
     def _on_incapable(self, ev: Incapable) -> None:
         self.running.pop(ev.agent, None)
@@ -781,7 +793,9 @@ class Session:
         tasks = blocked_by(self.graph, task, started)
         _, lost = goal_without(self.graph, self.world, tasks, set(self.done))
         reasons = [n.reason for n in self.estimate.notes if n.task == task and not n.capable]
-        text = question_text(task, agent, reasons, tasks, lost)
+        people = [a.id for a in self.team.agents if a.kind == "human"]
+        person = "the person" if people == [agent] else f"the person {agent!r}"
+        text = question_text(task, person, reasons, tasks, lost)
         self.questions[task] = Question(
             task=task, agent=agent, text=text, tasks=tuple(tasks), conditions=tuple(lost)
         )
@@ -1151,8 +1165,9 @@ class Session:
             "total_steps": len(self.done),
             "balance_time": _ratio(*(self.busy_time(k) for k in KINDS)),
             "primitive_steps": sum(primitive_count(SubTask.parse(t)) for t in self.done),
-            "goal_changed": self.scored_graph is not None
-            or any(r.trigger == "goal_change" for r in self.replans),
+            "goal_changed": self.goal_changed(),
+            "first_goal": self.initial_graph.goal.utterance if self.initial_graph.goal else "",
+            "goal": self.goal_text(),
             "checklist_complete": checklist,
             "goal_met": not unmet,
             "unmet_conditions": unmet,
@@ -1176,6 +1191,24 @@ class Session:
                 for r in self.replans[1:]
             ],
         }
+
+    def goal_changed(self) -> bool:
+        """Whether the goal was changed: re-planned for (a console's re-plan may serve
+        several triggers, 'performance+goal_change'), or, by a method that ignores goal
+        changes, only scored on (`scored_graph`: such a method then fails the trial)."""
+        return self.scored_graph is not None or any(
+            "goal_change" in r.trigger.split("+") for r in self.replans
+        )
+
+    def goal_text(self) -> str:
+        """The goal now, for people: the first instruction while the goal is the one it
+        asked for, else what the changed goal asks for (`GoalSpec.words`)."""
+        goal, first = (self.scored_graph or self.graph).goal, self.initial_graph.goal
+        if goal is None:
+            return ""
+        if first is not None and set(goal.conditions) == set(first.conditions):
+            return first.utterance
+        return goal.words()
 
     def estimation_records(self) -> list[list]:
         """Per done task: [agent, its n-th task, estimate at t=0, estimate at its start, actual]."""

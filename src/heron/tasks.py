@@ -7,6 +7,7 @@ suffix (`open_Microwave_2`). Verbs are case-insensitive; object types are AI2-TH
 
 from __future__ import annotations
 
+import re
 from functools import cached_property
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -189,6 +190,11 @@ class Condition(Frozen):
         return f"{self.obj} {rel}" + (f" {self.target}" if self.target else "")
 
 
+def _type_words(type_name: str) -> str:
+    """'EggCracked' -> 'egg cracked' (a type name as people write it)."""
+    return re.sub(r"(?<!^)(?=[A-Z])", " ", type_name).lower()
+
+
 class GoalSpec(Frozen):
     """What the task graph is for: a conjunction of conditions on the final world state.
 
@@ -207,6 +213,19 @@ class GoalSpec(Frozen):
     dishes: tuple[str, ...] = ()
     commands: tuple[Condition, ...] = ()
     quantities: tuple[tuple[str, int], ...] = ()
+
+    def words(self) -> str:
+        """The goal in one line for people ("make salad and coffee with lettuce, tomato,
+        without apple"): what a changed goal now asks for, which no single utterance says."""
+        if not self.dishes:
+            return self.dish
+        parts = ["make " + " and ".join(self.dishes)]
+        if self.items:
+            parts[0] += " with " + ", ".join(map(_type_words, self.items))
+        if self.excluded:
+            parts.append("without " + ", ".join(map(_type_words, self.excluded)))
+        parts += [str(c) for c in self.commands]
+        return ", ".join(parts)
 
 
 class TaskGraph(Frozen):

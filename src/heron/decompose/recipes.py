@@ -11,6 +11,7 @@ returned (a graph that fails there is an error, never a schedule).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -189,4 +190,19 @@ def missing_message(scene: Scene, missing: list[str], needed: list[str], utteran
     return (
         f"{head}; stand-ins can supply {'them' if len(missing) > 1 else 'it'} ({using}): "
         f'heron plan "{utterance}" --scene {scene.name} --standins'
+    )
+
+
+#: The command-line advice `missing_message` ends with (the kitchen is group 1).
+_CLI_ADVICE = re.compile(r': heron plan ".*" --scene (\S+) --standins$', re.DOTALL)
+
+
+def for_console(message: str) -> str:
+    """`message` with `missing_message`'s command-line advice said as the console's
+    choice: the kitchen "FloorPlanN+standins", which a dish the Dish list offers "with
+    stand-ins" starts in. Any other message is returned as it is."""
+    return _CLI_ADVICE.sub(
+        lambda m: f': choose the kitchen "{m.group(1)}+standins" (pick the dish where the Dish list '
+        'offers it "with stand-ins": the session starts there)',
+        message,
     )

@@ -41,7 +41,7 @@ from pydantic_core import to_json
 
 from heron.agents import Team, default_team
 from heron.api import decompose, resolve_scene
-from heron.decompose.recipes import parse_goal, recipes
+from heron.decompose.recipes import for_console, parse_goal, recipes
 from heron.errors import HeronError, SessionError
 from heron.events import Answered, Done, Event, EventError, InputEvent, StepReplan, Utterance, parse_input
 from heron.executors import ExecutionResult, RobotExecutor
@@ -128,7 +128,7 @@ async def make_session(spec: dict, solvers: Solvers | None) -> Session:
         why = "a solver worker process died twice building the session; nothing was stored, create it again"
         raise Rejected(503, why) from None
     if isinstance(made, str):
-        raise Rejected(422, made)
+        raise Rejected(422, for_console(made))
     return made
 
 
@@ -160,7 +160,8 @@ def describe_changes(seen: Schedule, new: Schedule, human: str, started: set[str
     """What a re-plan changed, in plain words, for the person who sees the console.
 
     `seen` is the plan they were looking at (re-timed to the clock), `new` the re-plan;
-    tasks in `started` are done or under way and are not reported.
+    tasks in `started` are done or under way and are not reported. Empty: nothing
+    changed for the person (the console then says nothing).
     """
     before = {e.task: e for e in seen.entries if e.task not in started}
     after = {e.task: e for e in new.entries if e.task not in started}
@@ -184,7 +185,7 @@ def describe_changes(seen: Schedule, new: Schedule, human: str, started: set[str
         lines.append(f"your next task now starts at {clock_text(nxt.start)}")
     elif nxt is None and old is not None:
         lines.append("nothing left for you to do")
-    return lines or ["nothing changed for you"]
+    return lines
 
 
 @functools.lru_cache(maxsize=64)
@@ -310,7 +311,8 @@ class LiveSession:
         waits = s.why_not_ready(queue[0]) if queue else None
         return {
             "id": self.id,
-            "goal": self.spec["goal"],
+            "goal": s.goal_text(),  # the goal now (a goal change changes it)
+            "first_goal": self.spec["goal"],
             "scene": self.spec["scene"] if isinstance(self.spec["scene"], str) else s.scene.name,
             "version": self.version,
             "speed": self.speed,
@@ -519,7 +521,8 @@ class LiveSession:
         seen = s.schedule
         s.install(trigger, schedule)
         words = describe_changes(seen, s.schedule, self.human(), started)
-        self.changes.append({"t": s.now, "count": len(s.replans) - 1, "trigger": trigger, "lines": words})
+        if words:  # a re-plan that changed nothing for the person is not news (the live region)
+            self.changes.append({"t": s.now, "count": len(s.replans) - 1, "trigger": trigger, "lines": words})
 
     async def _planned(self, gen: int) -> None:
         """Wait until the plan covers event number `gen` (or nothing is left to solve)."""
@@ -647,7 +650,7 @@ class LiveSession:
             raise Rejected(503, why + " or changed, send it again") from None
         remember(key, made)
         if isinstance(result, str):
-            raise Rejected(422, result)
+            raise Rejected(422, for_console(result))
         s.expect(event, result)
 
     def _advance_locked(self) -> None:
