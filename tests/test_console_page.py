@@ -2,7 +2,8 @@
 
 One whole session per width: start from the scene and dish lists, start and finish tasks
 with the task-specific buttons, run late (the plan must never be before now), pause and
-resume, change the goal (the page must say what changed), finish and start anew. The
+resume, change the goal twice (the page must say what changed; coffee's brewing must not
+hide the person's work in the chart), finish and start anew. The
 network to anything but the server is blocked. Screenshots go to out/.
 """
 
@@ -107,6 +108,13 @@ def start_session(page, server) -> str:
     page.select_option("#dish", "salad")
     assert "stand-ins" not in page.locator("#dish-note").inner_text()
     assert page.input_value("#goal") == "make salad"
+    # Typed in the kitchen that lacks its pasta: the page says which kitchen to choose.
+    page.fill("#goal", "make tomato pasta")
+    page.click("#create")
+    refused = page.locator("#start-error")
+    expect(refused).to_contain_text('choose the kitchen "FloorPlan1+standins"', timeout=20000)
+    assert "heron plan" not in refused.inner_text()
+    page.fill("#goal", "make salad")
     touch_targets_ok(page)
     no_horizontal_scroll(page)
     page.focus("#goal")
@@ -184,6 +192,38 @@ def check_goal_change(page) -> None:
     assert page.locator("#changes").get_attribute("aria-live") == "polite"
 
 
+def check_second_goal_change(page) -> None:
+    """Coffee too: the page says the goal is now salad and coffee (the results will too)."""
+    from playwright.sync_api import expect
+
+    page.fill("#utterance", "also make coffee")
+    page.click("#btn-say")
+    expect(page.locator("#status")).to_contain_text("make salad and coffee", timeout=20000)
+
+
+#: Every bar of the chart: its row, task, times, and whether it is a process left running.
+BARS = """() => [...document.querySelectorAll('#gantt rect[data-task]')].map(r =>
+  [r.dataset.row, r.dataset.task, Number(r.dataset.start), Number(r.dataset.stop),
+   r.classList.contains('process')])"""
+
+
+def check_processes_apart(page) -> None:
+    """The coffee machine brewing on its own is on a row of its own, and no bar covers
+    another in any row (it once hid the person's slicing under it)."""
+    bars = page.evaluate(BARS)
+    brewing = [b for b in bars if b[4]]
+    assert [(b[0], b[1]) for b in brewing] == [("appliance:CoffeeMachine", "toggle_on_CoffeeMachine")], [
+        b for b in bars if "Coffee" in b[1]
+    ]
+    on = [b[0] for b in bars if b[1] == "toggle_on_CoffeeMachine" and not b[4]]  # the switching on
+    assert len(on) == 1 and on[0] in {"human", "robot"}, bars
+    for row in {b[0] for b in bars}:
+        spans = sorted((b[2], b[3], b[1]) for b in bars if b[0] == row)
+        for (_, end, task), (start, _, after) in itertools.pairwise(spans):
+            assert start >= end - 1e-3, f"{task} and {after} overlap in the {row} row: {spans}"
+    assert "on its own" in page.locator("#legend").inner_text()
+
+
 def click_if_still_enabled(page, selector: str) -> None:
     """Click a button seen enabled; a re-plan may disable it a moment later (the task moved
     on), and then the caller looks again instead of waiting for it."""
@@ -250,6 +290,7 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
         no_horizontal_scroll(page)
         check_pause(page)
         check_goal_change(page)
+        check_second_goal_change(page)
         check_replan_markers(page)
         no_horizontal_scroll(page)
         touch_targets_ok(page)
@@ -262,6 +303,9 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
         page.screenshot(path=str(OUT / f"console-{viewport}.png"), full_page=True)
         finish(page, server, sid)
         no_horizontal_scroll(page)
+        check_processes_apart(page)
+        results = api_state(server, sid)["results"]
+        assert results["goal_changed"] and results["goal"].startswith("make salad and coffee")
         page.screenshot(path=str(OUT / f"console-{viewport}-finished.png"), full_page=True)
         page.click("#btn-new")
         expect(page.locator("#start")).to_be_visible()

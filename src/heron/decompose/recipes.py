@@ -202,7 +202,9 @@ def for_console(message: str) -> str:
     choice: the kitchen "FloorPlanN+standins", which a dish the Dish list offers "with
     stand-ins" starts in. Any other message is returned as it is."""
     return _CLI_ADVICE.sub(
-        lambda m: f': choose the kitchen "{m.group(1)}+standins" (pick the dish where the Dish list '
-        'offers it "with stand-ins": the session starts there)',
+        lambda m: (
+            f': choose the kitchen "{m.group(1)}+standins" (pick the dish where the Dish list '
+            'offers it "with stand-ins": the session starts there)'
+        ),
         message,
     )

@@ -321,7 +321,8 @@ class LiveSession:
             "replanning": bool(s.pending),
             "schedule": s.schedule.to_dict(),
             "done": [
-                {"task": e.task, "agent": e.agent, "start": e.start, "end": e.end} for e in s.done.values()
+                {"task": e.task, "agent": e.agent, "start": e.start, "end": e.end, "released": e.released}
+                for e in s.done.values()
             ],
             "running": running,
             "processes": [  # left running on their own (a pot boiling): they end by themselves
@@ -348,6 +349,17 @@ class LiveSession:
             **self._logged_state(),
         }
 
+    def _unattended(self) -> dict[str, dict]:
+        """The tasks that end in a process running on its own (the coffee machine brewing):
+        its seconds and the appliance, so the Gantt draws it apart from its agent's work."""
+        s = self.session
+        ids = set(s.graph.ids())
+        return {
+            t.id: {"seconds": t.unattended, "appliance": s.graph.get(t.id).obj}
+            for t in s.problem.tasks
+            if t.unattended > 0 and t.id in ids
+        }
+
     def _logged_state(self) -> dict:
         """The parts of the state only an applied event changes (the results, the
         instructions said): made once per version and event count, not again at each
@@ -356,7 +368,8 @@ class LiveSession:
         key = (self.version, len(s.events))
         if self._logged is None or self._logged[0] != key:
             utterances = [{"t": e.t, "text": e.text} for e in s.events if isinstance(e, Utterance)]
-            self._logged = (key, {"utterances": utterances, "results": s.results()})
+            made = {"utterances": utterances, "results": s.results(), "unattended": self._unattended()}
+            self._logged = (key, made)
         return self._logged[1]
 
     def _refresh(self) -> None:
@@ -752,14 +765,18 @@ class LiveSession:
 
     async def _finish_robot_task(self, robot: str) -> None:
         """Hand the task to the executor with what is left of its planned seconds (the start
-        was logged a moment ago, or before a restart), then log it as done or failed.
+        was logged a moment ago, or before a restart), then log it as done or failed (or,
+        for a process that goes on by itself, as left running, as the person's "done" is).
 
         Counting from the logged start keeps a simulated robot on its plan however long the
         start took to reach the disk: under load that lag alone made every robot task
         "late" by more than epsilon, and each one asked for a re-plan."""
         s = self.session
         ex = s.running[robot]
-        seconds = ex.start + ex.planned - self.clock()
+        # a process that goes on by itself (the coffee brewing) frees the robot once started
+        ptask = s.problem.find_task(ex.task)
+        unattended = ptask.unattended if ptask is not None else 0.0
+        seconds = ex.start + ex.planned - unattended - self.clock()
         run = asyncio.ensure_future(self._execute(robot, ex.task, seconds))
         self._executing[robot] = run
         try:
@@ -776,6 +793,8 @@ class LiveSession:
             self._advance_locked()
             t = self.clock()
             data: dict = {"type": "task_done", "task": ex.task, "agent": robot, "t": t, "paused": 0.0}
+            if unattended > 0:  # left running: it ends by itself (`_end_processes`)
+                data = {"type": "task_released", "task": ex.task, "agent": robot, "t": t}
             if not result.ok:
                 data = {"type": "execution_failed", "task": ex.task, "agent": robot, "t": t}
                 data["reason"] = result.reason

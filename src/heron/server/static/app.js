@@ -213,42 +213,89 @@
     return [5, 10, 15, 30, 60, 120, 300, 600, 900, 1800, 3600].find((s) => s >= raw) || 3600;
   }
 
+  // An appliance's process that runs on its own (the coffee machine after it is switched
+  // on) leaves its agent free: the agent's row shows the attended part only, and the
+  // process goes on a row of its own for the appliance, as a thin bar, never over the
+  // agent's other tasks. Each piece: { row, task, start, stop, kind, agent, process }.
+  function pieces(s, entries, running) {
+    const proc = s.unattended || {}, out = [], doneIds = new Set(s.done.map((d) => d.task));
+    const released = Object.fromEntries((s.processes || []).map((p) => [p.task, p.released]));
+    const split = (e, stop, cut, kind, processKind) => {
+      out.push({ row: e.agent, task: e.task, start: e.start, stop: cut, kind, agent: e.agent, travel: e.travel });
+      if (stop > cut) out.push({ row: "appliance:" + proc[e.task].appliance, task: e.task, start: cut, stop,
+                                 kind: processKind, agent: e.agent, process: proc[e.task].appliance });
+    };
+    s.done.forEach((e) => {
+      const stop = e.end || e.start;
+      if (proc[e.task] && e.released != null) split(e, stop, e.released, "done", "done");
+      else out.push({ row: e.agent, task: e.task, start: e.start, stop, kind: "done", agent: e.agent });
+    });
+    entries.filter((e) => !doneIds.has(e.task)).forEach((e) => {
+      const kind = running[e.task] ? "running" : "planned";
+      if (e.task in released) split(e, e.end, released[e.task] == null ? e.start : released[e.task], "done", "running");
+      else if (proc[e.task]) split(e, e.end, Math.max(e.start, e.end - proc[e.task].seconds), kind, "planned");
+      else out.push({ row: e.agent, task: e.task, start: e.start, stop: e.end, kind, agent: e.agent, travel: e.travel });
+    });
+    return out;
+  }
+
+  // The rows: each agent's, then one per appliance with a process, thinner (y: its top).
+  function rows(s, parts, top, lane) {
+    const ids = [...s.agents.map((a) => a.id), ...new Set(parts.filter((p) => p.process).map((p) => p.row))];
+    let y = top;
+    return ids.map((id) => {
+      const h = id.startsWith("appliance:") ? Math.round(lane * 0.7) : lane, row = { id, y, h };
+      y += h;
+      return row;
+    });
+  }
+
+  function rowLabel(row, s, narrow) {  // an appliance's name in words, on two lines if need be
+    const size = narrow ? 11 : 13, x = 4, mid = row.y + row.h / 2;
+    if (!row.id.startsWith("appliance:")) {
+      return el("text", { x, y: mid + 4, "font-size": size, "font-weight": 600 }, row.id === s.human.id ? "you" : row.id);
+    }
+    const words = row.id.slice(10).replace(/([a-z])([A-Z])/g, "$1 $2").toLowerCase().split(" ");
+    const lines = words.length > 1 ? [words[0], words.slice(1).join(" ")] : words;
+    const text = el("text", { x, y: mid + 4 - (lines.length - 1) * 5.5, "font-size": size - 2, fill: "#444", class: "row-label" });
+    lines.forEach((line, i) => text.append(el("tspan", { x, dy: i ? 11 : 0 }, line)));
+    return text;
+  }
+
   function draw() {
     const s = state, svg = $("gantt");
     if (!s) return;
     const W = Math.max(240, $("gantt-box").clientWidth), narrow = W < 560;
     const left = narrow ? 58 : 84, right = 12, top = 30, lane = narrow ? 40 : 46, barH = lane - 14;
-    const agents = s.agents.map((a) => a.id);
     const kinds = Object.fromEntries(s.agents.map((a) => [a.id, a.kind]));
     const entries = s.finished ? [] : s.schedule.entries || [];  // once finished, show what happened
     const running = Object.fromEntries(Object.entries(s.running).map(([a, r]) => [r.task, a]));
-    const doneIds = new Set(s.done.map((d) => d.task));
+    const parts = pieces(s, entries, running), lanes = rows(s, parts, top, lane);
     const t = now();
     const end = Math.max(10, t, ...entries.map((e) => e.end), ...s.done.map((e) => e.end || 0)) * 1.04;
     const x = (v) => left + (v / end) * (W - left - right);
-    const H = top + agents.length * lane + 22;
+    const bottom = lanes[lanes.length - 1].y + lanes[lanes.length - 1].h, H = bottom + 22;
     svg.setAttribute("viewBox", "0 0 " + W + " " + H);
     svg.setAttribute("height", String(H));
-    const g = [el("title", { id: "gantt-title" }, "schedule of " + agents.join(", ") + ", now " + clock(t))];
+    const g = [el("title", { id: "gantt-title" }, "schedule of " + lanes.map((r) => r.id.replace("appliance:", "")).join(", ") + ", now " + clock(t))];
     const step = niceStep(end, Math.floor((W - left) / (narrow ? 60 : 80)));
     for (let v = 0; v <= end; v += step) {  // time axis
-      g.push(el("line", { x1: x(v), x2: x(v), y1: top - 4, y2: top + agents.length * lane, stroke: "#e2e2e2" }));
+      g.push(el("line", { x1: x(v), x2: x(v), y1: top - 4, y2: bottom, stroke: "#e2e2e2" }));
       g.push(el("text", { x: x(v), y: H - 6, "font-size": 11, "text-anchor": "middle", fill: "#555", class: "tick" }, clock(v)));
     }
-    agents.forEach((a, i) => {
-      const y = top + i * lane + 6, colour = kinds[a] === "human" ? "var(--human)" : "var(--robot)";
-      const label = a === s.human.id ? "you" : a;
-      g.push(el("text", { x: 4, y: y + barH / 2 + 4, "font-size": narrow ? 11 : 13, "font-weight": 600 }, label));
-      s.done.filter((e) => e.agent === a).forEach((e) => g.push(...bar(e.task, e.start, e.end || e.start, y, barH, x, "done", kinds[a], a)));
-      entries.filter((e) => e.agent === a && !doneIds.has(e.task)).forEach((e) => {
-        if (e.travel > 0) g.push(el("line", { class: "travel", x1: x(e.start - e.travel), x2: x(e.start), y1: y + barH / 2, y2: y + barH / 2,
+    lanes.forEach((row) => {
+      g.push(rowLabel(row, s, narrow));
+      const thin = row.id.startsWith("appliance:"), h = thin ? Math.round(barH * 0.45) : barH;
+      const y = thin ? row.y + (row.h - h) / 2 : row.y + 6;
+      parts.filter((p) => p.row === row.id).forEach((p) => {
+        if (p.travel > 0) g.push(el("line", { class: "travel", x1: x(p.start - p.travel), x2: x(p.start), y1: y + barH / 2, y2: y + barH / 2,
                                               stroke: "#555", "stroke-width": 3, "stroke-dasharray": "2 3" }));
-        g.push(...bar(e.task, e.start, e.end, y, barH, x, running[e.task] ? "running" : "planned", kinds[a], a, colour));
+        g.push(...bar(p, y, h, x, kinds[p.agent]));
       });
     });
-    replanClusters(s.replans.slice(1), x).forEach((c) => g.push(replanMarker(c, x, top, top + agents.length * lane)));
+    replanClusters(s.replans.slice(1), x).forEach((c) => g.push(replanMarker(c, x, top, bottom)));
     const nx = x(t), anchor = nx > W - 70 ? "end" : nx < left + 40 ? "start" : "middle";
-    g.push(el("line", { id: "now-line", x1: nx, x2: nx, y1: 12, y2: top + agents.length * lane, stroke: "var(--now)", "stroke-width": 3 }));
+    g.push(el("line", { id: "now-line", x1: nx, x2: nx, y1: 12, y2: bottom, stroke: "var(--now)", "stroke-width": 3 }));
     g.push(el("text", { id: "now-label", x: nx + (anchor === "start" ? 4 : anchor === "end" ? -4 : 0), y: 11, "font-size": 11,
                         "font-weight": 700, "text-anchor": anchor }, "now " + clock(t)));
     svg.replaceChildren(...g);
@@ -287,19 +334,22 @@
     return group;
   }
 
-  function bar(task, start, stop, y, h, x, kind, agentKind, agent) {
-    const human = agentKind === "human";
+  function bar(p, y, h, x, agentKind) {
+    const human = agentKind === "human", { task, start, stop, kind, agent } = p;
     const w = Math.max(2, x(stop) - x(start)), out = [];
-    const fill = kind === "done" ? (human ? "url(#hatch-human)" : "url(#hatch-robot)") : human ? "var(--human)" : "var(--robot)";
-    const rect = el("rect", { class: kind, x: x(start), y, width: w, height: h, rx: 3, fill,
-                              stroke: kind === "running" ? "var(--now)" : human ? "var(--human)" : "var(--robot)",
-                              "stroke-width": kind === "running" ? 2.5 : 1, "data-task": task, "data-start": start });
-    rect.append(el("title", {}, task + " · " + agent + " · " + clock(start) + "–" + clock(stop) + (kind === "done" ? " (done)" : kind === "running" ? " (under way)" : "")));
+    const colour = human ? "var(--human)" : "var(--robot)", pale = human ? "var(--human-pale)" : "var(--robot-pale)";
+    const fill = kind === "done" ? (human ? "url(#hatch-human)" : "url(#hatch-robot)") : p.process ? pale : colour;
+    const rect = el("rect", { class: kind + (p.process ? " process" : ""), x: x(start), y, width: w, height: h, rx: 3, fill,
+                              stroke: kind === "running" ? "var(--now)" : colour, "stroke-dasharray": p.process ? "4 2" : "none",
+                              "stroke-width": kind === "running" ? 2.5 : 1, "data-task": task, "data-start": start,
+                              "data-stop": stop, "data-row": p.row });
+    const what = p.process ? " · " + p.process + " on its own (" + (human ? "you are" : "the " + agent + " is") + " free)" : " · " + agent;
+    rect.append(el("title", {}, task + what + " · " + clock(start) + "–" + clock(stop) + (kind === "done" ? " (done)" : kind === "running" ? " (under way)" : "")));
     out.push(rect);
     const fits = Math.floor((w - 6) / 6.2);
-    if (fits >= 2) {
+    if (fits >= 2 && h >= 12) {
       const text = task.length > fits ? task.slice(0, fits - 1) + "…" : task;
-      const label = el("text", { x: x(start) + 4, y: y + h / 2 + 4, "font-size": 11, fill: kind === "done" ? "#1d1d1d" : "#fff",
+      const label = el("text", { x: x(start) + 4, y: y + h / 2 + 4, "font-size": 11, fill: kind === "done" || p.process ? "#1d1d1d" : "#fff",
                                  "pointer-events": "none", class: "bar-label" }, text);
       out.push(label);
     }
