@@ -494,3 +494,14 @@ def test_a_beaten_oracle_is_a_bug_unless_its_plan_was_cut_by_the_wall_clock_guar
     guard = "Trials with a solve cut by the wall-clock guard (may differ from run to run)"
     assert lines[2] == f"{guard}: oracle 1"
     assert len(lines) == 3
+
+
+def test_a_difference_from_one_trial_has_no_interval():
+    """One paired trial has no spread: the table says so instead of printing [-inf, +inf]."""
+    from heron.metrics import paired
+    from heron.report import _diff
+
+    assert (
+        _diff(paired([_r(True, 1, 1, 1, 70.0)], [_r(True, 1, 1, 1, 80.0)]))
+        == "-10.00 [one trial: no interval]"
+    )

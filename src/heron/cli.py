@@ -71,6 +71,28 @@ app = typer.Typer(
     help="HERON: human-robot collaboration planner.",
     rich_markup_mode=None,
 )
+
+
+def _show_version(value: bool) -> None:
+    if value:
+        from heron import __version__
+
+        print(f"heron {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", help="print HERON's version and exit", callback=_show_version, is_eager=True
+        ),
+    ] = False,
+) -> None:
+    """HERON: human-robot collaboration planner."""
+
+
 scenes_app = typer.Typer(
     help="List the bundled kitchens, or show one.", invoke_without_command=True, rich_markup_mode=None
 )
@@ -120,7 +142,9 @@ def _between(low: float, high: float) -> Callable[[float | None], float | None]:
     return check
 
 
-SolverOpt = Annotated[str, typer.Option("--solver", help="cpsat | greedy | fifo (see the README)")]
+SolverOpt = Annotated[
+    str, typer.Option("--solver", help="cpsat | milp | greedy | fifo, or a registered one (see the README)")
+]
 TimeOpt = Annotated[
     float,
     typer.Option(
@@ -847,7 +871,8 @@ def _usage_message(exc: BaseException) -> str:
 
 def app_commands() -> list[str]:
     """Names of the top-level commands, for the usage hint."""
-    return [c.name or c.callback.__name__ for c in app.registered_commands if c.callback] + ["scenes"]
+    groups = [g.name for g in app.registered_groups if g.name]  # scenes, calibration
+    return [c.name or c.callback.__name__ for c in app.registered_commands if c.callback] + groups
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -82,6 +82,8 @@ def paired(results: dict[tuple[str, str], list[dict]], tasks: list[str], methods
 def _diff(p: dict) -> str:
     if p["diff"] is None:
         return "-"
+    if p["both"] < 2:  # no spread to take an interval from
+        return f"{p['diff']:+.2f} [one trial: no interval]"
     return f"{p['diff']:+.2f} [{p['lo']:+.2f}, {p['hi']:+.2f}]"
 
 

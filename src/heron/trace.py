@@ -33,7 +33,8 @@ def format_trace(session: Session, goal: str) -> str:
     out += [f"!!! DROPPED from the goal (declined, nobody else can do it): {c}" for c in session.dropped]
     out += ["", BAR, "EXPERIMENT FINISHED", BAR, "--- FINAL RESULTS ---"]
     res = session.results()
-    out.append(json.dumps({k: res[k] for k in RESULT_KEYS}, indent=2))
+    shown = {k: round(res[k], 2) if isinstance(res[k], float) else res[k] for k in RESULT_KEYS}
+    out.append(json.dumps(shown, indent=2))  # the trace's 2 decimals; --json gives every digit
     return "\n".join(out)
 
 
