@@ -46,7 +46,7 @@ def test_solve_of_the_salad_loads_no_pandas_scipy_networkx_or_session_and_is_opt
     schedule = json.loads(out)
     assert schedule["status"] == "OPTIMAL"
     assert "ortools.sat.python.cp_model" in modules
-    for heavy in ("pandas", "scipy", "networkx", "heron.session", "heron.baselines"):
+    for heavy in ("pandas", "scipy", "networkx", "yaml", "heron.session", "heron.baselines"):
         assert heavy not in modules, f"heron solve imported {heavy}"
 
 

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
-from heron.data_tables import data_table
 from heron.errors import HeronError, closest_names
 
 T = TypeVar("T")
@@ -150,6 +149,8 @@ class Registry(Generic[T]):
     def _missing(self, name: str, entry: Entry, exc: ModuleNotFoundError) -> HeronError:
         """The one-line error for a module `name` needs and this Python lacks, with how to get it
         (heron/data/missing_modules.yaml, else the entry's extra: ROS 2's rclpy is no pip extra)."""
+        from heron.data_tables import data_table  # yaml: only on this error, never on the solve path
+
         top = (exc.name or "a module").split(".")[0]  # the package to get: rclpy for rclpy.action
         own = isinstance(entry.target, str) and (entry.target.split(":")[0] + ".").startswith(top + ".")
         hints: dict[str, str] = data_table("missing_modules.yaml")["modules"]
