@@ -148,3 +148,14 @@ def test_problem_consistency_rules():
         _problem(running=[{"task": "b", "agent": "human", "remaining": 1}])
     with pytest.raises(ValueError, match="who cannot do it"):
         _problem(done=["a"], running=[{"task": "b", "agent": "robot", "remaining": 1}])
+
+
+@pytest.mark.parametrize("field", ["makespan", "lower_bound", "solve_seconds"])
+def test_a_schedule_copy_is_validated_like_a_new_one(field):
+    """`replace()` returns a validated copy: a negative makespan, bound or solve time is refused."""
+    from pydantic import ValidationError
+
+    schedule = Schedule(status="FEASIBLE", makespan=3.0, lower_bound=2.0, solver="cpsat")
+    assert schedule.replace(**{field: 1.0}).model_dump()[field] == 1.0
+    with pytest.raises(ValidationError, match=field):
+        schedule.replace(**{field: -5.0})

@@ -359,9 +359,9 @@ class Schedule(Frozen):
     """A scheduler's answer; INFEASIBLE and UNKNOWN schedules carry a `reason`."""
 
     status: Status
-    makespan: float | None = None
-    lower_bound: float | None = None
-    solve_seconds: float = 0.0
+    makespan: float | None = Field(None, ge=0)
+    lower_bound: float | None = Field(None, ge=0)
+    solve_seconds: float = Field(0.0, ge=0)
     solver: str
     entries: tuple[Entry, ...] = ()
     reason: str | None = None
