@@ -453,6 +453,8 @@ def test_calibration_cli_show_and_reset(tmp_path, run_cli):
 
     slope = next(r[3] for r in CalibrationStore(db).rows() if r[:2] == ("robot", SLOPE))
     assert f"s = {slope:+.3f}" in shown  # a slope is shown as itself, not as exp(slope) like a factor
+    assert "Verb '*': the agent's own factor" in " ".join(shown.split())  # every marker row explained
+    assert "'**': the kind's factor" in " ".join(shown.split())
     code, said, _ = run_cli("calibration", "reset", "--store", db)
     assert code == 0 and "rows removed" in said
     assert "put_in" not in run_cli("calibration", "show", "--store", db)[1]

@@ -661,7 +661,7 @@ def calibration_show(store: StoreOpt = DEFAULT_STORE) -> None:
     """The learned factors per agent profile and verb (x physics estimate), with their spread."""
     import math
 
-    from heron.learning import SLOPE, CalibrationStore
+    from heron.learning import ALL_VERBS, SLOPE, CalibrationStore
 
     if not store.exists():
         out.print(f"{store}: no calibration yet (empty store); it fills as sessions run", markup=False)
@@ -670,8 +670,10 @@ def calibration_show(store: StoreOpt = DEFAULT_STORE) -> None:
     from rich.table import Table
 
     title = (
-        f"Calibration {store}: factor = exp(mean) x the physics estimate; a '{SLOPE}' row is the"
-        " kind's slope s (log(actual / estimate) gains s x log(estimate / pivot); 0: proportional)"
+        f"Calibration {store}: factor = exp(mean) x the physics estimate. Verb '*': the agent's own"
+        f" factor (all its verbs); '{ALL_VERBS}': the kind's factor shared by its manipulation verbs;"
+        f" '{SLOPE}': the kind's slope s (log(actual / estimate) gains s x log(estimate / pivot);"
+        " 0: proportional); any other verb: that verb's factor for the kind"
     )
     table = Table(title=title)
     for col in ("profile", "verb", "kind", "factor or slope", "sd (log)", "observations", "sessions"):
