@@ -387,6 +387,14 @@ def replay(log: str | Path):
     return replay_log(log)
 
 
+def check_replay(log: str | Path):
+    """Replay a log and say where the run differs from it (see `heron.replay.check`);
+    returns (session, header, the first difference or None)."""
+    from heron.replay import check
+
+    return check(log)
+
+
 def export_ai2thor(
     goal: str,
     scene: Scene | str = "FloorPlan1",

@@ -337,41 +337,12 @@ def replay(
     as_json: JsonOpt = False,
 ) -> None:
     """Re-run a logged session from its events and check it ends as logged."""
-    from heron.eventlog import read_log
-
-    session, header, logged = api.replay(log)
+    session, header, differs = api.check_replay(log)
     _report_trial(session, header["goal"], as_json, None)
-    now = session.results()
-    differ = [k for k in now if now[k] != logged.get(k)]
-    if differ:
-        first = differ[0]
-        print(
-            f"replay DIFFERS from the log in {', '.join(differ)} (e.g. {first}: replayed "
-            f"{_short(now[first])}, logged {_short(logged.get(first))})",
-            file=sys.stderr,
-        )
-        raise typer.Exit(1)
-    # Every line between, too: a re-plan or an event removed or edited in the log.
-    # (Solve times are the machine's, not the run's.)
-    replayed = [e.to_dict() for e in session.events]
-    written = [e.to_dict() for e in read_log(log)[1]]
-    for record in (*replayed, *written):
-        record.pop("solve_seconds", None)
-    if replayed != written:
-        n = next((i for i, (a, b) in enumerate(zip(replayed, written, strict=False)) if a != b), None)
-        where = (
-            f"at line {n + 2}: replayed {_short(replayed[n])}, logged {_short(written[n])}"
-            if n is not None
-            else f"in length: {len(replayed)} events replayed, {len(written)} logged"
-        )
-        print(f"replay DIFFERS from the log {where}", file=sys.stderr)
+    if differs is not None:
+        print(f"replay DIFFERS from the log {differs}", file=sys.stderr)
         raise typer.Exit(1)
     print("replay matches the log", file=sys.stderr)
-
-
-def _short(value: object, width: int = 80) -> str:
-    text = printable(json.dumps(value, default=str))
-    return text if len(text) <= width else text[: width - 1] + "…"
 
 
 def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) -> None:

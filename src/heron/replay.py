@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterable
 from pathlib import Path
@@ -13,7 +14,7 @@ from heron.agents import Team
 from heron.errors import HeronError
 from heron.eventlog import read_log
 from heron.events import INPUT_CLASSES, Done, Event, EventError, Started, parse_event
-from heron.io import format_validation_error
+from heron.io import format_validation_error, printable
 from heron.session import Session, SessionConfig
 from heron.tasks import GoalSpec, TaskGraph
 
@@ -24,6 +25,43 @@ def replay(log: str | Path) -> tuple[Session, dict[str, Any], dict[str, Any]]:
     Every problem (a damaged line, a header that cannot rebuild the session, an event
     that does not fit the session as rebuilt so far) is an `EventError` naming the file.
     """
+    session, header, _, final = _rerun(log)
+    return session, header, final
+
+
+def check(log: str | Path) -> tuple[Session, dict[str, Any], str | None]:
+    """Re-run a logged session and say where it differs from the log (None: nowhere).
+
+    The final results first, then every line between (a re-plan removed or edited);
+    solve times are the machine's, not the run's, and are not compared.
+    """
+    session, header, events, final = _rerun(log)
+    now = session.results()
+    differ = [k for k in now if now[k] != final.get(k)]
+    if differ:
+        first = differ[0]
+        return session, header, (
+            f"in {', '.join(differ)} (e.g. {first}: replayed {_short(now[first])}, "
+            f"logged {_short(final.get(first))})"
+        )
+    replayed, written = ([e.to_dict() for e in evs] for evs in (session.events, events))
+    for record in (*replayed, *written):
+        record.pop("solve_seconds", None)
+    if replayed == written:
+        return session, header, None
+    n = next((i for i, (a, b) in enumerate(zip(replayed, written, strict=False)) if a != b), None)
+    if n is None:
+        return session, header, f"in length: {len(replayed)} events replayed, {len(written)} logged"
+    return session, header, f"at line {n + 2}: replayed {_short(replayed[n])}, logged {_short(written[n])}"
+
+
+def _short(value: object, width: int = 80) -> str:
+    text = printable(json.dumps(value, default=str))
+    return text if len(text) <= width else text[: width - 1] + "…"
+
+
+def _rerun(log: str | Path) -> tuple[Session, dict[str, Any], list[Event], dict[str, Any]]:
+    """The session rebuilt from the log's header and input events, with what the log holds."""
     header, events, final = read_log(log)
     try:
         session = session_from_header(header)
@@ -43,7 +81,7 @@ def replay(log: str | Path) -> tuple[Session, dict[str, Any], dict[str, Any]]:
             except ValidationError as exc:  # the event drives the session to an invalid problem
                 what = f"{log}: {event.type} at t={event.t:g} s leaves an invalid plan"
                 raise EventError(format_validation_error(exc, what)) from None
-    return session, header, final
+    return session, header, events, final
 
 
 def check_fits(session: Session, event: Event, where: str) -> None:

@@ -197,6 +197,13 @@ def missing_message(scene: Scene, missing: list[str], needed: list[str], utteran
 _CLI_ADVICE = re.compile(r': heron plan ".*" --scene (\S+) --standins$', re.DOTALL)
 
 
+def missing_part(message: str) -> str | None:
+    """What `missing_message` says is missing and who stands in, without its command-line
+    advice; None for any other message."""
+    found = _CLI_ADVICE.search(message)
+    return message[: found.start()] if found else None
+
+
 def for_console(message: str) -> str:
     """`message` with `missing_message`'s command-line advice said as the console's
     choice: the kitchen "FloorPlanN+standins", which a dish the Dish list offers "with

@@ -41,7 +41,7 @@ from pydantic_core import to_json
 
 from heron.agents import Team, default_team
 from heron.api import decompose, resolve_scene
-from heron.decompose.recipes import for_console, parse_goal, recipes
+from heron.decompose.recipes import for_console, missing_part, parse_goal, recipes
 from heron.errors import HeronError, SessionError
 from heron.events import Answered, Done, Event, EventError, InputEvent, StepReplan, Utterance, parse_input
 from heron.executors import ExecutionResult, RobotExecutor
@@ -212,15 +212,15 @@ def scene_dishes(scene_name: str) -> list[dict]:
             entry.update(supported=True, goal=f"make {name}", scene=scene_name)
             entry.pop("reason", None)
             break
-        if not entry["supported"] and "--standins" in entry["reason"]:
-            entry.update(_with_standins(scene_name, entry.pop("reason"), entry["goal"]))
+        if not entry["supported"] and (head := missing_part(entry["reason"])) is not None:
+            del entry["reason"]
+            entry.update(_with_standins(scene_name, head, entry["goal"]))
         out.append(entry)
     return out
 
 
-def _with_standins(scene_name: str, reason: str, goal: str) -> dict:
-    """Where `goal` is made with stand-ins for what `reason` says is missing, or why not."""
-    head = reason.split(": heron plan")[0]  # without the CLI's advice
+def _with_standins(scene_name: str, head: str, goal: str) -> dict:
+    """Where `goal` is made with stand-ins for what `head` says is missing, or why not."""
     variant = f"{scene_name}+standins"
     try:
         decompose(goal, resolve_scene(variant, goal=goal, paths=False))
