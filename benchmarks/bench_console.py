@@ -3,7 +3,10 @@
 Run: `.venv/bin/python benchmarks/bench_console.py [--sessions 50] [--speeds 10,50]`. For
 each speed it starts `heron serve` on a free loopback port, drives every session as a
 person would (start, done, one pause, one goal change; `--think S`: each event S seconds
-after the state that shows it is due), and prints one table (p50, p90,
+after the state that shows it is due; `--people paced`: on the session's clock, each
+person resuming when their pause ends, starting a task at its planned start and done after
+kappa x its planned time, kappa seeded per person in [0.7, 1.3], instead of the default
+eager people who send each event the moment the state allows it), and prints one table (p50, p90,
 p99, max) of, for each event that asks for a re-plan: posting it to the answer, whose
 schedule is the plan re-timed to the event ("event -> answer"), and posting it to the
 first state whose re-plan covers it, the solver's schedule, read by long polling
@@ -40,6 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
+import numpy as np
 from rich.console import Console
 from rich.table import Table
 
@@ -165,18 +169,63 @@ def asked_replan(kind: str, st: dict, answer: dict, before: int) -> bool:
     return bool(answer["replanning"]) and (kind in ALWAYS_REPLAN or not st["replanning"])
 
 
-async def person(client: Http, goal: str, lat: Latencies, deadline: float, think: float = 0.0) -> bool:
+#: The script every person follows: one pause, the resume, one goal change, then work.
+GOAL_CHANGE = "make salad with tomato not apple"
+#: A paced person's speed factor: each task takes its planned time x kappa, kappa drawn
+#: once per person from this range (the human model's kappa range) by a seeded generator.
+KAPPA = (0.7, 1.3)
+
+
+def scripted_event(done: dict) -> dict | None:
+    """The person's next event by the script, once their current task is running (`done`
+    says which scripted events were sent); None: the task is only to be finished."""
+    if not done["paused"]:
+        done["paused"] = True
+        return {"type": "pause", "minutes": 0.1}
+    if not done["said"]:
+        done["said"] = True
+        return {"type": "utterance", "text": GOAL_CHANGE}
+    return None
+
+
+def due(st: dict, done: dict, kappa: float | None) -> tuple[dict | None, float]:
+    """(event, session seconds until it is due) for this state. `kappa` None: an eager
+    person, every event due at once; otherwise a paced one, who resumes when the pause
+    ends, starts a task at its planned start and is done after its planned time x kappa."""
+    h, now = st["human"], st["now"]
+    if h["current"]:
+        if h["paused_until"] and done["paused"]:
+            wait = 0.0 if kappa is None else h["paused_until"] - now
+            return ({"type": "resume"} if wait <= 0 else None), wait
+        event = scripted_event(done)
+        if event is not None:
+            return event, 0.0
+        if kappa is None:
+            return {"type": "done"}, 0.0
+        run = st["running"][h["id"]]
+        wait = run["start"] + run["planned"] * kappa - now
+        return ({"type": "done"} if wait <= 0 else None), wait
+    if h["next"] and (kappa is None or h["next_ready"]):
+        wait = 0.0 if kappa is None else (h["next_start"] or now) - now
+        return ({"type": "started", "task": h["next"]} if wait <= 0 else None), wait
+    return None, 0.0
+
+
+async def person(
+    client: Http, goal: str, lat: Latencies, deadline: float, think: float = 0.0, kappa: float | None = None
+) -> bool:
     """One person's session, each event sent `think` seconds after the state that shows
-    it is due (0: at once, as fast as the server answers: then nearly every person is
-    always waiting for a solve, and the solved re-plan waits about people x a solve's time
-    / workers, Little's law)."""
+    it is due. `kappa` None (eager): at once, as fast as the server answers: then nearly
+    every person is always waiting for a solve, and the solved re-plan waits about people
+    x a solve's time / workers, Little's law. Otherwise paced (`due`): on the session's
+    clock, as a person working at kappa x the planned times would."""
     t0 = time.perf_counter()
     status, created = await client.request("POST", "/api/sessions", {"goal": goal})
     if status != 201:
         raise SystemExit(f"POST /api/sessions answered {status}: {str(created)[:300]}")
     lat.create.append(time.perf_counter() - t0)
     sid = created["id"]
-    paused = said = False
+    done = {"paused": False, "said": False}
     while time.time() < deadline:
         t0 = time.perf_counter()
         _, st = await client.request("GET", f"/api/sessions/{sid}")
@@ -184,50 +233,53 @@ async def person(client: Http, goal: str, lat: Latencies, deadline: float, think
         if st["finished"]:
             lat.triggers.update(t for r in st["replans"][1:] for t in r["trigger"].split("+"))
             return bool(st["results"]["success"])
-        h = st["human"]
-        event = None
-        if h["current"]:
-            if not paused:
-                event, paused = {"type": "pause", "minutes": 0.1}, True
-            elif st["human"]["paused_until"]:
-                event = {"type": "resume"}
-            elif not said:
-                event, said = {"type": "utterance", "text": "make salad with tomato not apple"}, True
-            else:
-                event = {"type": "done"}
-        elif h["next"]:
-            event = {"type": "started", "task": h["next"]}
-        if event is None:
-            await asyncio.sleep(0.1)
+        event, wait = due(st, done, kappa)
+        if event is None:  # look again when it is due, or in 0.1 s (a re-plan may move it)
+            await asyncio.sleep(min(max(wait / st["speed"], 0.005), 0.1) if wait > 0 else 0.1)
             continue
         if think:
             await asyncio.sleep(think)
-        before = len(st["replans"])
-        t0 = time.perf_counter()
-        status, answer = await client.request("POST", f"/api/sessions/{sid}/events", event)
-        elapsed = time.perf_counter() - t0
-        if status != 200:
-            await asyncio.sleep(0.1)
-            continue
-        lat.every.append(elapsed)
-        if asked_replan(event["type"], st, answer, before):
-            lat.answer.append(elapsed)
-            lat.by_type.setdefault(event["type"], []).append(elapsed)
-            solved = await solved_after(client, sid, answer, before, t0, lat)
-            if solved is None:
-                lat.unsolved += 1
-            else:
-                lat.solved.append(solved)
+        await send(client, sid, st, event, lat)
     return False
 
 
-async def run(port: int, sessions: int, timeout: float, think: float = 0.0) -> tuple[int, Latencies]:
+async def send(client: Http, sid: str, st: dict, event: dict, lat: Latencies) -> None:
+    """Post one event and record its answer's latency (and, when it asked for a re-plan,
+    the time until that re-plan is installed)."""
+    before = len(st["replans"])
+    t0 = time.perf_counter()
+    status, answer = await client.request("POST", f"/api/sessions/{sid}/events", event)
+    elapsed = time.perf_counter() - t0
+    if status != 200:
+        await asyncio.sleep(0.1)
+        return
+    lat.every.append(elapsed)
+    if asked_replan(event["type"], st, answer, before):
+        lat.answer.append(elapsed)
+        lat.by_type.setdefault(event["type"], []).append(elapsed)
+        solved = await solved_after(client, sid, answer, before, t0, lat)
+        if solved is None:
+            lat.unsolved += 1
+        else:
+            lat.solved.append(solved)
+
+
+def kappas(people: str, sessions: int, seed: int) -> list[float | None]:
+    """Each person's kappa: None for eager people, else drawn from KAPPA (seeded)."""
+    if people == "eager":
+        return [None] * sessions
+    return [float(k) for k in np.random.default_rng(seed).uniform(*KAPPA, sessions)]
+
+
+async def run(port: int, timeout: float, think: float, paces: list[float | None]) -> tuple[int, Latencies]:
     lat = Latencies()
-    clients = [Http("127.0.0.1", port) for _ in range(sessions)]
+    clients = [Http("127.0.0.1", port) for _ in paces]
     deadline = time.time() + timeout
     watcher = asyncio.get_running_loop().create_task(watch_lag(lat))
     try:
-        ok = await asyncio.gather(*(person(c, "make a salad", lat, deadline, think) for c in clients))
+        ok = await asyncio.gather(
+            *(person(c, "make a salad", lat, deadline, think, k) for c, k in zip(clients, paces, strict=True))
+        )
     finally:
         watcher.cancel()
         for c in clients:
@@ -249,8 +301,11 @@ def cpu(who: int) -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def measure(sessions: int, speed: float, timeout: float, think: float = 0.0) -> tuple[int, Latencies, float]:
-    """Serve at `speed`, drive `sessions` people at once; (finished, latencies, wall seconds)."""
+def measure(
+    speed: float, timeout: float, think: float, paces: list[float | None]
+) -> tuple[int, Latencies, float]:
+    """Serve at `speed`, drive one person per entry of `paces` at once; (finished,
+    latencies, wall seconds)."""
     port = free_port()
     db = Path(tempfile.mkdtemp()) / "load.db"
     cmd = [
@@ -277,7 +332,7 @@ def measure(sessions: int, speed: float, timeout: float, think: float = 0.0) -> 
                 time.sleep(0.2)
         t0 = time.time()
         try:
-            finished, lat = asyncio.run(run(port, sessions, timeout, think))
+            finished, lat = asyncio.run(run(port, timeout, think, paces))
         except (OSError, asyncio.IncompleteReadError, ValueError) as exc:
             log = (db.parent / "server.log").read_text(errors="replace")[-3000:]
             raise SystemExit(f"the load failed ({exc!r}); the server said:\n{log}") from None
@@ -303,6 +358,14 @@ def main() -> None:
     ap.add_argument("--speeds", default="10,50", help="session seconds per real second, comma-separated")
     ap.add_argument("--timeout", type=float, default=600.0, help="seconds before the load stops")
     ap.add_argument("--think", type=float, default=0.0, help="seconds a person waits before each event")
+    ap.add_argument(
+        "--people",
+        choices=("eager", "paced"),
+        default="eager",
+        help="eager: each event as soon as it is due; paced: on the session's clock, "
+        "each task taking kappa x its planned time",
+    )
+    ap.add_argument("--seed", type=int, default=0, help="seed of the paced people's kappas")
     ap.add_argument("--restart", action="store_true", help="measure restart time instead of the load")
     ap.add_argument("--events", type=int, default=10_000, help="stored events of the --restart session")
     args = ap.parse_args()
@@ -326,7 +389,8 @@ def main() -> None:
     notes = []
     for speed in (float(v) for v in args.speeds.split(",")):
         load, server, client = os.getloadavg()[0], cpu(resource.RUSAGE_CHILDREN), cpu(resource.RUSAGE_SELF)
-        finished, lat, wall = measure(args.sessions, speed, args.timeout, args.think)
+        paces = kappas(args.people, args.sessions, args.seed)
+        finished, lat, wall = measure(speed, args.timeout, args.think, paces)
         server, client = cpu(resource.RUSAGE_CHILDREN) - server, cpu(resource.RUSAGE_SELF) - client
         new = "<= 100 ms" if speed <= 10 else "-"
         rows = (
@@ -338,7 +402,7 @@ def main() -> None:
             ("create a session", lat.create, "-"),
         )
         notes.append(
-            f"{speed:g}x (think {args.think:g} s): load average {load:.2f} before, "
+            f"{speed:g}x ({args.people} people, think {args.think:g} s): load average {load:.2f} before, "
             f"{os.getloadavg()[0]:.2f} after; "
             f"server CPU (with its workers) {server:.1f} s, client CPU {client:.1f} s in {wall:.0f} s, "
             f"client loop lag p99/max {1000 * pct(lat.client_lag, 99):.1f}/"
