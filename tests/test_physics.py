@@ -175,3 +175,42 @@ def test_a_scene_without_a_floor_grid_or_with_an_object_off_it_is_an_error(fp1):
     far = [moved(o) for o in data["objects"]]
     with pytest.raises(SceneError, match=r"\(Tomato\) in scene FloorPlan1 is 998\.\d m from the nearest"):
         plan("make a salad", Scene.model_validate({**data, "objects": far}), time_limit=2.0)
+
+
+@pytest.mark.parametrize("kitchen", ["FloorPlan4", "FloorPlan9", "FloorPlan15", "FloorPlan19"])
+def test_a_mug_that_starts_in_the_coffee_machine_is_still_brewed_for_45_s(kitchen):
+    """In these kitchens the mug already stands in the machine, so the plan has no put;
+    the machine still brews 45 s (data/cooking_times.yaml) before it is switched off:
+    counting only the plan's puts gave 0 s and a 5.6 s coffee on FloorPlan19."""
+    from heron.api import plan
+
+    result = plan("make coffee", kitchen, time_limit=5.0)
+    assert [t.id for t in result.graph.tasks] == ["toggle_on_CoffeeMachine", "toggle_off_CoffeeMachine"]
+    assert result.problem.task("toggle_on_CoffeeMachine").unattended == 45.0
+    on, off = (next(e for e in result.schedule.entries if e.task == t) for t in result.graph.ids())
+    # 1 s press (physics.yaml human toggle) + 45 s brewing, then the 1 s press off
+    assert on.end - on.start == pytest.approx(46.0) and off.start >= on.end
+    assert result.schedule.makespan >= 47.0
+
+
+def test_a_thing_taken_out_of_an_appliance_before_it_is_switched_on_is_not_processed():
+    """FloorPlan19's mug is lifted out before the machine is switched on: nothing brews."""
+    from heron.api import plan_graph
+
+    graph = TaskGraph.from_paper_json(
+        {
+            "tasks": ["pickup_Mug", "toggle_on_CoffeeMachine"],
+            "dependencies": [["pickup_Mug", "toggle_on_CoffeeMachine"]],
+        }
+    )
+    result = plan_graph(graph, "FloorPlan19", time_limit=5.0)
+    assert result.problem.task("toggle_on_CoffeeMachine").unattended == 0.0
+
+
+def test_simulating_coffee_with_the_mug_in_the_machine_waits_for_the_brewing():
+    """`heron simulate "make coffee" --scene FloorPlan19 --seed 1 --mode pause` ended at
+    17.19 s: two presses and walking, no brewing. The 45 s now lie inside the trial."""
+    from heron.api import simulate
+
+    results = simulate("make coffee", "FloorPlan19", seed=1, mode="pause").results()
+    assert results["success"] and results["final_makespan"] >= 45.0 + 2 * 1.0

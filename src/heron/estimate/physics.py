@@ -30,6 +30,7 @@ from heron.grounding import Grounding, ground_graph, work_area_object
 from heron.problem import AgentTravel, Problem, ProblemAgent, ProblemTask
 from heron.scene import Scene, SceneObject
 from heron.tasks import SubTask, TaskGraph
+from heron.world import World
 
 #: The farthest an object may lie from the walkable floor (m): the 30 AI2-THOR kitchens
 #: reach 4.8 (a cabinet in FloorPlan19); farther is a scene error, not a free carry.
@@ -129,11 +130,12 @@ class PhysicsEstimator:
         notes: list[Note] = []
         tasks: list[ProblemTask] = []
         digraph = graph.digraph()
+        start = World.initial(scene, wa.id)
         for task in graph.tasks:
             g = grounding[task.id]
             durations: dict[str, float] = {}
             earlier = [graph.get(a) for a in nx.ancestors(digraph, task.id)]
-            contents = frozenset(t.obj for t in earlier if t.verb == "put_in" and t.target == task.obj)
+            contents = _contents(task, earlier, start)
             for agent in team.agents:
                 note = self._task_note(task, g, agent, place, grid, contents)
                 notes.append(note)
@@ -258,6 +260,17 @@ class PhysicsEstimator:
         )
         seconds += float(spec["process"])
         return seconds, None
+
+
+def _contents(task: SubTask, earlier: list[SubTask], start: World) -> frozenset[str]:
+    """What is in the task's object when it starts: what the kitchen had in it (the mug
+    standing in FloorPlan19's coffee machine) and an earlier task did not take out, plus
+    what earlier tasks put in. Counting only the puts made a machine that already held
+    the mug brew for 0 s."""
+    moved = {t.obj for t in earlier if t.verb in ("pickup", "put_in", "put_on")}
+    put = {t.obj for t in earlier if t.verb == "put_in" and t.target == task.obj}
+    there = {k for k, v in start.where.items() if v == task.obj and k != task.obj}
+    return frozenset((there - moved) | put)
 
 
 def _xz(obj: SceneObject) -> tuple[float, float]:
