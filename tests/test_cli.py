@@ -260,3 +260,12 @@ def test_free_at_is_when_the_agent_is_free_of_the_task(run_cli, tmp_path, solver
     start = float(rows["boil"].split(" | ")[2].split(" → ")[0])
     assert rows["boil"].endswith(f"(free at {start + 2:.2f}s; it runs on its own)")
     assert "free at" not in rows["serve"]
+
+
+def test_a_contradictory_goal_exits_2_naming_both_phrases(run_cli):
+    code, out, err = run_cli("plan", "make a salad with apple and without apple")
+    assert code == 2 and not out
+    assert err.strip() == (
+        "error: 'with apple' and 'without apple' contradict each other: the salad cannot be both "
+        "with and without the Apple; keep only one of the two"
+    )

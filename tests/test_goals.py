@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from heron.decompose.goals import NotUnderstood, lexicon, read_goal
+from heron.decompose.goals import Contradiction, NotUnderstood, lexicon, read_goal
 from heron.decompose.recipes import DecompositionError
 from heron.tasks import GoalSpec
 
@@ -319,3 +319,37 @@ def test_nothing_said_is_dropped_extra_repeats_and_symbols():
         with pytest.raises(NotUnderstood, match=f"did not understand {named}"):
             read_goal(utterance)
     assert read_goal("salad + coffee").dishes == read_goal("salad & coffee").dishes == ("salad", "coffee")
+
+
+@pytest.mark.parametrize(
+    ("utterance", "first", "second", "item"),
+    [
+        ("make a salad with apple and without apple", "with apple", "without apple", "Apple"),
+        ("make a salad without apple but with apple", "without apple", "with apple", "Apple"),
+        ("make an apple salad without apple", "apple salad", "without apple", "Apple"),
+        ("make a salad with apple and tomato, no tomato", "with apple and tomato", "no tomato", "Tomato"),
+        (
+            "make a salad with apple instead of tomato and with tomato",
+            "apple instead of tomato",
+            "with tomato",
+            "Tomato",
+        ),
+        ("make a salad with apple and a salad without apple", "with apple", "without apple", "Apple"),
+        ("make a salad with apple and coffee without apple", "with apple", "without apple", "Apple"),
+    ],
+)
+def test_an_ingredient_asked_in_and_out_is_a_contradiction_quoting_both(utterance, first, second, item):
+    """Both phrases in the user's words and order; neither silently wins (the apple was
+    dropped whatever the order)."""
+    with pytest.raises(Contradiction) as err:
+        read_goal(utterance)
+    assert str(err.value).startswith(f"'{first}' and '{second}' contradict each other")
+    assert f"with and without the {item}; keep only one of the two" in str(err.value)
+
+
+def test_a_contradiction_in_a_change_of_goal_is_an_error_and_leaving_out_is_not_one():
+    """Leaving out what the current goal has is a change, not a contradiction."""
+    current = read_goal("make a salad with apple")
+    assert "Apple" not in read_goal("without apple", current=current).items
+    with pytest.raises(Contradiction, match="'add apple' and 'no apple' contradict"):
+        read_goal("add apple, no apple", current=current)

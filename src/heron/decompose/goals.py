@@ -29,6 +29,11 @@ class NotUnderstood(DecompositionError):
     """Some words of the utterance are not part of HERON's goal language."""
 
 
+class Contradiction(NotUnderstood):
+    """Two phrases of the utterance ask for opposite things ("with apple" and "without
+    apple"): neither is dropped in favour of the other; the person says which they meant."""
+
+
 @dataclass
 class Word:
     """One phrase of the utterance with the readings it may have."""
@@ -181,6 +186,12 @@ class _Reader:
     number: int | None = None
     portion: str | None = None
     changes: DishOrder = field(default_factory=lambda: DishOrder(name=""))
+    #: The user's own words that put an ingredient in or left it out, by (item, "in"/"out"):
+    #: a contradiction quotes both.
+    said: dict[tuple[str, str], tuple[int, str]] = field(default_factory=dict)
+    at: int = 0  # the word being read
+    mod_at: int | None = None  # the add/remove/instead/replace word the current change began with
+    last_obj_at: int = 0
 
     def next_kinds(self, i: int) -> list[set[str]]:
         return [{k for k, _ in w.readings} for w in self.words[i + 1 :] if not _only_filler(w)]
@@ -226,6 +237,7 @@ class _Reader:
 
     def run(self) -> None:
         for i in range(len(self.words)):
+            self.at = i
             kind, value = self.choose(i)
             self.words[i].kind, self.words[i].value = kind, value
             getattr(self, f"_on_{kind}")(value, self.words[i])
@@ -259,14 +271,17 @@ class _Reader:
         order = DishOrder(name=value)
         if self.last_obj is not None and self.mode is None and self.frame is None:
             order.include.append(self.last_obj)  # "an egg salad": the egg goes in
+            self.said.pop((self.last_obj, "in"), None)  # said as "egg salad", not as "egg"
+            self._said(self.last_obj, "in", self.last_obj_at)
             self.changes.include.remove(self.last_obj)
         self.dishes.append(order)
         self.frame, self.mode, self.pending, self.last_obj = order, None, None, None
+        self.mod_at = None
 
     def _on_cmd(self, value: str, w: Word) -> None:
         self.frame = Command(verb=value)
         self.commands.append(self.frame)
-        self.mode, self.pending, self.last_obj = None, None, None
+        self.mode, self.pending, self.last_obj, self.mod_at = None, None, None, None
 
     def _on_add(self, value: Any, w: Word) -> None:
         if self.pending == "replace":
@@ -279,7 +294,7 @@ class _Reader:
         self._modify("remove")
 
     def _modify(self, mode: str) -> None:
-        self.mode = mode
+        self.mode, self.mod_at = mode, self.at
         if isinstance(self.frame, Command) or self.frame is None:
             self.frame = self.dishes[-1] if self.dishes else self.changes
 
@@ -338,27 +353,41 @@ class _Reader:
             self._command_obj(frame, value, portion)
         elif frame is None and self.mode is None:
             self.changes.include.append(value)  # maybe "an egg salad"; else reported if unused
+            self._said(value, "in", self.at)
         else:
             order = frame if isinstance(frame, DishOrder) else self.changes
             self._order_obj(order, value)
-        self.last_obj = value
+        self.last_obj, self.last_obj_at = value, self.at
+
+    def _said(self, item: str, way: str, start: int | None) -> None:
+        """Remember the words from `start` to the current one as what asked for `item` in or out."""
+        begin = self.at if start is None else start
+        words = " ".join(w.text for w in self.words[begin : self.at + 1])
+        self.said.setdefault((item, way), (begin, words))
 
     def _order_obj(self, order: DishOrder, value: str) -> None:
         if self.pending == "instead":  # "X instead of Y": X was added, Y goes
             if self.last_obj is not None and self.last_obj not in order.include:
                 order.include.append(self.last_obj)
                 order.exclude = [x for x in order.exclude if x != self.last_obj]
+            if self.last_obj is not None:
+                self._said(self.last_obj, "in", self.last_obj_at)
             order.exclude.append(value)
+            self._said(value, "out", self.last_obj_at)
             self.pending, self.mode = None, "add"
         elif self.pending == "replace":
             order.exclude.append(value)
+            self._said(value, "out", self.mod_at)
         elif self.pending == "replacing":
             order.include.append(value)
+            self._said(value, "in", self.mod_at)
             self.pending = None
         elif self.mode == "remove":
             order.exclude.append(value)
+            self._said(value, "out", self.mod_at)
         else:
             order.include.append(value)
+            self._said(value, "in", self.mod_at)
 
     def _command_obj(self, frame: Command, value: str, portion: str | None) -> None:
         if frame.prep is not None and frame.place is None:
@@ -436,6 +465,21 @@ def _route_changes(orders: list[DishOrder]) -> None:
             if fit is not None:
                 order.include.remove(item)
                 fit.include.append(item)
+
+
+def _no_contradiction(orders: list[DishOrder], said: dict[tuple[str, str], tuple[int, str]]) -> None:
+    """An ingredient both asked for and left out of one dish ("a salad with apple and without
+    apple") is an error quoting both phrases: dropping either would silently answer a goal
+    the person did not give."""
+    for order in orders:
+        for item in dict.fromkeys(i for i in order.include if i in order.exclude):
+            first, second = sorted(
+                (said.get((item, "in"), (-1, f"with {item.lower()}")), said.get((item, "out"), (-1, "")))
+            )
+            raise Contradiction(
+                f"'{first[1]}' and '{second[1]}' contradict each other: the {order.name} cannot be both "
+                f"with and without the {item}; keep only one of the two"
+            )
 
 
 def _merge_repeats(orders: list[DishOrder], quantities: dict[str, int]) -> list[DishOrder]:
@@ -528,6 +572,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         )
     orders = _merge_repeats(orders, reader.quantities)
     _route_changes(orders)
+    _no_contradiction(orders, reader.said)
     per_dish = [dish_conditions(order, current) for order in orders]
     _count_shared([conds for conds, _ in per_dish], reader.quantities)
     commands = [c for cmd in reader.commands for c in command_conditions(cmd)]
