@@ -82,6 +82,8 @@ def test_declining_a_human_only_task_asks_a_plain_question_and_holds_it(salad):
     assert "nobody else can do it" in q.text and "knife" in q.text
     # the answers the console's buttons give ("Drop that part", "I will do it after all")
     assert q.text.startswith("The person declined slice_Tomato")
+    dropped = "slice_Tomato and what waits on it (put_Tomato_in_Bowl) and what only served it (pickup_Tomato)"
+    assert f"Drop that part of the goal ({dropped})" in q.text
     assert "Drop that part of the goal" in q.text and q.text.endswith("will the person do it after all?")
     planned = {e.task for e in s.schedule.entries}
     assert s.schedule.has_solution and not planned & set(q.tasks)
@@ -100,7 +102,12 @@ def test_answer_drop_changes_the_goal(salad):
     assert conds == {"Lettuce sliced", "Lettuce in Bowl", "Apple sliced", "Apple in Bowl"}
     assert "Tomato" not in s.graph.goal.items
     assert "slice_Tomato" not in s.graph.ids() and "put_Tomato_in_Bowl" not in s.graph.ids()
-    assert "pickup_Tomato" in s.graph.ids()  # fetching the tomato harms nothing; kept as planned
+    # fetching the tomato only served the dropped part: it goes too (it stayed in the plan)
+    assert "pickup_Tomato" not in s.graph.ids()
+    assert s.graph.ids() == [
+        "open_Drawer", "pickup_Knife", "pickup_Bowl", "pickup_Lettuce", "slice_Lettuce",
+        "put_Lettuce_in_Bowl", "pickup_Apple", "slice_Apple", "put_Apple_in_Bowl",
+    ]  # fmt: skip
     assert s.results()["dropped_conditions"] == ["Tomato sliced", "Tomato in Bowl"]
     assert {e.task for e in s.schedule.entries}.isdisjoint({"slice_Tomato", "put_Tomato_in_Bowl"})
 
@@ -195,3 +202,44 @@ def test_console_api_decline_question_and_answer(tmp_path):
         assert st["results"]["dropped_conditions"] == ["Tomato sliced", "Tomato in Bowl"]
     finally:
         server.stop()
+
+
+def test_a_drop_answer_removes_what_only_served_the_dropped_part_in_the_console(tmp_path):
+    """The console's session (the one Session logic): declined, answered 'drop', the settled
+    plan has no pickup_Tomato and the what-changed words say it was removed."""
+    import asyncio
+
+    from heron.server.workers import Solvers
+    from tests.live_console import salad_console
+
+    pool = Solvers(1, niceness=0)  # re-plans solved as the server does: their words are said
+
+    async def run():
+        live = salad_console(tmp_path, speed=1.0, solvers=pool)
+        await live.apply({"type": "task_declined", "task": "slice_Tomato"}, wait=True)
+        await live.apply({"type": "question_answered", "task": "slice_Tomato", "drop": True}, wait=True)
+        return live
+
+    live = asyncio.run(run())
+    try:
+        st = live.state()
+        assert not {"pickup_Tomato", "slice_Tomato", "put_Tomato_in_Bowl"} & set(st["tasks"])
+        assert "pickup_Tomato" not in {e.task for e in live.session.schedule.entries}
+        lines = [line for c in live.changes for line in c["lines"]]
+        assert "pickup_Tomato removed" in lines
+    finally:
+        pool.close()
+        live.store.close()
+
+
+def test_a_running_task_that_only_served_the_dropped_part_is_called_off(salad):
+    """The robot is fetching the tomato when the person drops its slicing: it is called off
+    (as for "salad without tomato"), not left to fetch a tomato no one will use."""
+    s = session(salad)
+    do_before(s, "pickup_Tomato")
+    agent = "robot"
+    assert s.start("pickup_Tomato", agent, s.now), s.failures
+    s.decline("human", "slice_Tomato", s.now)
+    s.answer("slice_Tomato", drop=True, t=s.now)
+    assert [(e.agent, e.task) for e in s.called_off] == [(agent, "pickup_Tomato")]
+    assert "pickup_Tomato" not in {e.task for e in s.schedule.entries}

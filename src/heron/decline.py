@@ -5,7 +5,9 @@ A person may decline a task ("not me"); it leaves them for the rest of the sessi
 other agent can do it, the Session does not fail silently: it holds the task and
 everything after it, and asks whether to drop the part of the goal that needs it.
 `goal_without` works out that part by running the rest of the plan on a copy of the
-world: the goal conditions the remaining tasks can no longer meet.
+world: the goal conditions the remaining tasks can no longer meet. Answered 'drop', the
+rest of the goal is planned again like an instruction's (`Session.work_out`), so the
+steps that only served the dropped part (`only_serving`: the tomato's fetch) go too.
 """
 
 from __future__ import annotations
@@ -33,6 +35,18 @@ def blocked_by(graph: TaskGraph, task: str, started: set[str]) -> list[str]:
     return [t for t in graph.ids() if t in after and t not in started]
 
 
+def only_serving(graph: TaskGraph, drop: list[str], started: set[str]) -> list[str]:
+    """The tasks not started whose every later task is in `drop`: they only served that part
+    (the tomato's fetch when its slicing is dropped), so dropping it drops them too."""
+    digraph, gone = graph.digraph(), set(drop)
+    serving: set[str] = set()
+    for tid in reversed(list(nx.topological_sort(digraph))):
+        after = set(digraph.successors(tid))
+        if tid not in gone and tid not in started and after and after <= gone | serving:
+            serving.add(tid)
+    return [t for t in graph.ids() if t in serving]
+
+
 def goal_without(
     graph: TaskGraph, world: World, drop: list[str], done: set[str]
 ) -> tuple[TaskGraph, list[str]]:
@@ -58,17 +72,26 @@ def goal_without(
     return TaskGraph(tasks=tasks, deps=deps, goal=goal), unmet
 
 
-def question_text(task: str, person: str, reasons: list[str], tasks: list[str], conditions: list[str]) -> str:
+def question_text(
+    task: str,
+    person: str,
+    reasons: list[str],
+    tasks: list[str],
+    conditions: list[str],
+    serving: list[str],
+) -> str:
     """Plain words: who declined what, why nobody else can, and what dropping it would cost.
 
     It asks the two answers the console's buttons give ("Drop that part", "I will do it
-    after all"); `person` is how the person is named ("the person", "the person 'ann'")."""
+    after all"); `person` is how the person is named ("the person", "the person 'ann'");
+    `serving` the tasks that only served that part (`only_serving`), dropped with it."""
     why = "; ".join(reasons) if reasons else "no other agent can do it"
     lose = ", ".join(conditions) if conditions else "nothing the goal asks for"
     also = [t for t in tasks if t != task]
     after = f" and what waits on it ({', '.join(also)})" if also else ""
+    before = f" and what only served it ({', '.join(serving)})" if serving else ""
     return (
         f"{person[:1].upper()}{person[1:]} declined {task}, and nobody else can do it ({why}). "
-        f"Drop that part of the goal ({task}{after}), giving up: {lose}? "
+        f"Drop that part of the goal ({task}{after}{before}), giving up: {lose}? "
         f"Or will {person} do it after all?"
     )

@@ -39,7 +39,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from heron.agents import Team
-from heron.decline import Question, blocked_by, goal_without, question_text
+from heron.decline import Question, blocked_by, goal_without, only_serving, question_text
 from heron.decompose import DECOMPOSERS, Decomposer
 from heron.errors import ScheduleError, SessionError
 from heron.estimate import ESTIMATORS, Estimate, Estimator
@@ -697,7 +697,12 @@ class Session:
                 raise SessionError(f"no open question about {event.task!r}")
             tasks = list(self.questions[event.task].tasks)
             graph, lost = goal_without(self.graph, self.world, tasks, set(self.done))
-            return GoalChange(graph, self.estimator.estimate(graph, self.scene, self.team), tuple(lost))
+            # The rest of the goal planned again, as an instruction's: the steps that only
+            # served the dropped part (fetching the tomato no one will slice) go too, and a
+            # running one is called off as for any goal change.
+            merged, off = self._merge(graph, call_off=self.config.call_off_unneeded)
+            estimate = self.estimator.estimate(merged, self.scene, self.team)
+            return GoalChange(merged, estimate, tuple(lost), called_off=off)
         new = self.decomposer.decompose(event.text, self.scene, current=self.graph.goal)
         if self._same_goal(new):
             return GoalChange()
@@ -783,6 +788,8 @@ class Session:
         change = self._change_for(ev)
         assert change.graph is not None and change.estimate is not None
         del self.questions[task]
+        for running in change.called_off:
+            self._call_off(running)
         self.graph, self.estimate = change.graph, change.estimate
         self.dropped += [c for c in change.lost if c not in self.dropped]
         self._replan("goal_change")
@@ -795,7 +802,7 @@ class Session:
         reasons = [n.reason for n in self.estimate.notes if n.task == task and not n.capable]
         people = [a.id for a in self.team.agents if a.kind == "human"]
         person = "the person" if people == [agent] else f"the person {agent!r}"
-        text = question_text(task, person, reasons, tasks, lost)
+        text = question_text(task, person, reasons, tasks, lost, only_serving(self.graph, tasks, started))
         self.questions[task] = Question(
             task=task, agent=agent, text=text, tasks=tuple(tasks), conditions=tuple(lost)
         )
