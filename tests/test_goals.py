@@ -264,7 +264,7 @@ def test_an_ingredient_change_goes_to_the_dish_that_has_it():
 @pytest.mark.parametrize(
     ("utterance", "named"),
     [
-        ("make a salad without a knife", "the salad has no Knife; it can take: Apple"),
+        ("make a salad without a knife", "the salad cannot be made without the Knife: it needs it for"),
         ("make a salad without the bowl", "the salad cannot be made without the Bowl"),
         ("make toast without bread", "the toast cannot be made without the Bread"),
         ("make coffee without a mug", "the coffee cannot be made without the Mug"),
@@ -353,3 +353,61 @@ def test_a_contradiction_in_a_change_of_goal_is_an_error_and_leaving_out_is_not_
     assert "Apple" not in read_goal("without apple", current=current).items
     with pytest.raises(Contradiction, match="'add apple' and 'no apple' contradict"):
         read_goal("add apple, no apple", current=current)
+
+
+@pytest.mark.parametrize(
+    ("utterance", "named"),
+    [
+        # the dish's plan uses them: not "the coffee has no CoffeeMachine; it can take: none"
+        (
+            "make coffee without coffee machine",
+            "the coffee cannot be made without the CoffeeMachine: it needs it for 'Mug filled with Coffee'",
+        ),
+        (
+            "make toast without a knife",
+            "the toast cannot be made without the Knife: it needs it for 'Bread sliced'",
+        ),
+        (
+            "make toast without toaster",
+            "the toast cannot be made without the Toaster: HERON may use it for 'Bread cooked' and "
+            "cannot leave a tool or appliance out of a plan; leave out an ingredient instead "
+            "(the toast takes: none)",
+        ),
+        # not a tool the coffee uses: still "nothing to leave out"
+        (
+            "make coffee without a toaster",
+            "nothing to leave out: the coffee has no Toaster; it can take: none",
+        ),
+    ],
+)
+def test_leaving_out_a_tool_or_appliance_the_dish_uses_says_it_cannot_be_made_without_it(utterance, named):
+    with pytest.raises(NotUnderstood) as err:
+        read_goal(utterance)
+    assert str(err.value) == named
+
+
+@pytest.mark.parametrize(
+    ("utterance", "named"),
+    [
+        ("don't make a salad", "'don't make a salad': HERON plans what to make, not what not to make"),
+        ("do not make a salad", "'do not make a salad': HERON plans what to make, not what not to make"),
+        ("never slice the tomato", "'never slice the tomato': HERON plans what to make, not what not"),
+        ("make a salad don't", "'don't' needs what to leave out, e.g. 'don't add tomato'"),
+        ("make a salad without", "'without' needs what to add or leave out after it, e.g. 'without tomato'"),
+        ("make a salad with", "'with' needs what to add or leave out after it, e.g. 'with tomato'"),
+        ("make a salad zorp's", "did not understand 'zorp's'"),  # the user's word, not 'zorps'
+    ],
+)
+def test_negations_and_dangling_changes_are_errors_in_the_users_own_words(utterance, named):
+    """'did not understand 'dont'' quoted a word the user did not type; a negated dish or a
+    'without' with nothing after it was misread or silently ignored."""
+    with pytest.raises(NotUnderstood) as err:
+        read_goal(utterance)
+    assert str(err.value).startswith(named)
+
+
+def test_a_negation_before_an_ingredient_leaves_it_out_and_a_trailing_too_adds():
+    assert {str(c) for c in read_goal("make a salad, don't tomato").conditions} == {
+        str(c) for c in read_goal("make a salad without tomato").conditions
+    }
+    assert read_goal("make a salad with apple too").items == read_goal("make a salad with apple").items

@@ -21,6 +21,9 @@ add: [with, add, extra, more, plus, also add, and add, including, include, put i
 remove: [without, "no", not, skip, leave out, hold the, hold, minus, except, but no, remove, take out,
          omit, drop, forget, forget the, dont add, do not add, dont put, do not put, nothing, none,
          exclude, excluding, free of, but not, and no]
+# Before a dish or a command ("don't make a salad"): an error (a goal says what to make);
+# before an ingredient, the same as `remove`.
+negation: [dont, do not, never]
 only: [only, just]
 instead: [instead of, rather than, in place of, in stead of]
 replace: [replace, swap, substitute, switch]

@@ -42,6 +42,10 @@ class Word:
     readings: list[tuple[str, Any]]
     kind: str = ""
     value: Any = None
+    said: str = ""  # as the person wrote it ("don't", where `text` is "dont"): what messages quote
+
+    def __post_init__(self) -> None:
+        self.said = self.said or self.text
 
 
 @dataclass
@@ -83,7 +87,8 @@ def lexicon() -> dict[str, list[tuple[str, Any]]]:  # noqa: C901 (one loop per d
     for dish, recipe in recipes().items():
         for alias in recipe["names"]:
             put(alias, "dish", dish)
-    for kind in ("filler", "dish_verbs", "joiners", "add", "remove", "only", "instead", "replace"):
+    kinds = ("filler", "dish_verbs", "joiners", "add", "remove", "only", "instead", "replace", "negation")
+    for kind in kinds:
         for phrase in lang[kind]:
             put(phrase, kind, None)
     for verb, spec in lang["commands"].items():
@@ -113,20 +118,29 @@ def _lemma(word: str) -> str:
 def tokenize(utterance: str) -> list[str]:
     """Lower-case words; punctuation separates them, '&' and '+' read as 'and'. A symbol
     (an emoji, '°') is a word of its own, so it is reported as not understood, not dropped."""
-    text = utterance.lower().replace("'", "").replace("\u2019", "")
+    return [word for word, _ in _tokens(utterance)]
+
+
+def _tokens(utterance: str) -> list[tuple[str, str]]:
+    """Each word as read (apostrophes left out: "don't" is "dont") and as written."""
+    text = utterance.lower()
     text = re.sub(r"[&+]", " and ", text)
     text = re.sub(r"[,;]", " , ", text)
     kept = []
     for ch in text:
         kind = unicodedata.category(ch)
-        kept.append(ch if ch.isalnum() or ch in ", " else f" {ch} " if kind.startswith("S") else " ")
-    return "".join(kept).split()
+        keep = ch.isalnum() or ch in ", '\u2019"
+        kept.append(ch if keep else f" {ch} " if kind.startswith("S") else " ")
+    pairs = [(w.replace("'", "").replace("\u2019", ""), w) for w in "".join(kept).split()]
+    return [(word, said) for word, said in pairs if word]
 
 
 def read_phrases(utterance: str) -> list[Word]:
     """Longest-match phrases; unknown words are reported (with the closest known), never skipped."""
     lex = lexicon()
-    tokens = tokenize(utterance)
+    pairs = _tokens(utterance)
+    tokens = [word for word, _ in pairs]
+    written = [said for _, said in pairs]
     words: list[Word] = []
     unknown: list[str] = []
     i = 0
@@ -137,11 +151,11 @@ def read_phrases(utterance: str) -> list[Word]:
             if not readings and n == 1 and phrase.isdigit():
                 readings = [("num", int(phrase))]
             if readings:
-                words.append(Word(phrase, list(readings)))
+                words.append(Word(phrase, list(readings), said=" ".join(written[i : i + n])))
                 i += n
                 break
         else:
-            unknown.append(tokens[i])
+            unknown.append(written[i])
             i += 1
     if unknown:
         raise NotUnderstood(_not_understood(unknown))
@@ -230,7 +244,7 @@ class _Reader:
         if "cmd" in kinds and "dish_verbs" not in kinds and "dish" in nxt and "obj" not in nxt:
             return "dish_verbs", None
         for kind in ("dish", "cmd", "obj", "vessel", "liquid", "portion", "num", "instead", "replace", "only",
-                     "remove", "add", "prep", "joiners", "dish_verbs", "filler"):  # fmt: skip
+                     "remove", "negation", "add", "prep", "joiners", "dish_verbs", "filler"):  # fmt: skip
             if kind in kinds:
                 return kind, kinds[kind]
         raise AssertionError(w)
@@ -243,6 +257,15 @@ class _Reader:
             getattr(self, f"_on_{kind}")(value, self.words[i])
         if self.pending == "replace":
             raise NotUnderstood("'replace' needs 'replace X with Y'")
+        last = self.words[-1] if self.words else None  # "salad with grilled vegetable": fillers after
+        if (
+            last is not None
+            and last.kind in ("add", "remove")
+            and last.text not in data_table("goal_language.yaml")["adds_to_goal"]  # "with apple too"
+        ):
+            raise NotUnderstood(
+                f"'{last.said}' needs what to add or leave out after it, e.g. '{last.said} tomato'"
+            )
         for c in self.commands:
             _check_command(c)
 
@@ -292,6 +315,23 @@ class _Reader:
 
     def _on_remove(self, value: Any, w: Word) -> None:
         self._modify("remove")
+
+    def _on_negation(self, value: Any, w: Word) -> None:
+        """ "don't make a salad": a goal says what to make, so a negated dish or command is an
+        error quoting it; before an ingredient ("a salad, don't tomato") it leaves it out."""
+        ahead = [(i, x) for i, x in enumerate(self.words) if i > self.at and not _only_filler(x)]
+        if not ahead:
+            raise NotUnderstood(f"'{w.said}' needs what to leave out, e.g. '{w.said} add tomato'")
+        if not ({k for k, _ in ahead[0][1].readings} & {"dish_verbs", "dish", "cmd"}):
+            self._modify("remove")
+            return
+        end = next((i for i, x in ahead if {k for k, _ in x.readings} & {"dish", "obj"}), ahead[-1][0])
+        quoted = " ".join(x.said for x in self.words[self.at : end + 1])
+        raise NotUnderstood(
+            f"'{quoted}': HERON plans what to make, not what not to make; say what you want "
+            "(e.g. 'make coffee', or 'make coffee instead' to change the goal), or leave out "
+            "an ingredient ('a salad without tomato')"
+        )
 
     def _modify(self, mode: str) -> None:
         self.mode, self.mod_at = mode, self.at
@@ -362,7 +402,7 @@ class _Reader:
     def _said(self, item: str, way: str, start: int | None) -> None:
         """Remember the words from `start` to the current one as what asked for `item` in or out."""
         begin = self.at if start is None else start
-        words = " ".join(w.text for w in self.words[begin : self.at + 1])
+        words = " ".join(w.said for w in self.words[begin : self.at + 1])
         self.said.setdefault((item, way), (begin, words))
 
     def _order_obj(self, order: DishOrder, value: str) -> None:
@@ -453,6 +493,7 @@ def _route_changes(orders: list[DishOrder]) -> None:
             needing = [o.name for o in orders if item in required_objects(recipes()[o.name])]
             if needing:
                 raise NotUnderstood(f"the {needing[0]} cannot be made without the {item}: it needs it")
+            _no_tool_left_out(item, orders)
             having = [o for o in orders if item in takes[o.name]]
             if not having:
                 dishes = " and ".join(o.name for o in orders)
@@ -479,6 +520,29 @@ def _no_contradiction(orders: list[DishOrder], said: dict[tuple[str, str], tuple
             raise Contradiction(
                 f"'{first[1]}' and '{second[1]}' contradict each other: the {order.name} cannot be both "
                 f"with and without the {item}; keep only one of the two"
+            )
+
+
+def _no_tool_left_out(item: str, orders: list[DishOrder]) -> None:
+    """Leaving out a tool or appliance a dish's plan uses ("coffee without coffee machine")
+    is an error saying so: it is not an ingredient the dish lacks ("the coffee has no
+    CoffeeMachine"), and a plan cannot be made around it."""
+    from heron.decompose.planner import tools_for
+    from heron.decompose.recipes import dish_conditions, ingredients
+
+    for order in orders:
+        takes = ", ".join(sorted(ingredients(recipes()[order.name]))) or "none"
+        for c in dish_conditions(DishOrder(name=order.name), None)[0]:
+            if item not in tools_for(c):
+                continue
+            if c.relation != "cooked":  # the one knife slices, the one machine brews: no other way
+                raise NotUnderstood(
+                    f"the {order.name} cannot be made without the {item}: it needs it for '{c}'"
+                )
+            raise NotUnderstood(
+                f"the {order.name} cannot be made without the {item}: HERON may use it for '{c}' and "
+                f"cannot leave a tool or appliance out of a plan; leave out an ingredient instead "
+                f"(the {order.name} takes: {takes})"
             )
 
 

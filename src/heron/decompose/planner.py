@@ -78,6 +78,20 @@ def _at(o: str, where: str) -> str:
     return f"at__{o}__{where}"
 
 
+def tools_for(c: Condition) -> set[str]:
+    """The tools and appliances the planner may use to reach `c`, in any kitchen: the knife
+    to slice, the appliances that can cook, the appliance (and where it fills) for a liquid."""
+    table = appliances()
+    if c.relation == "sliced":
+        return {table["tools"]["slice"]}
+    if c.relation == "cooked":
+        return set(table["heat_sources"]) | {"Pot", "Pan"} | ({"Toaster"} if c.obj == "Bread" else set())
+    if c.relation == "filled":
+        fills = {a: r for a, r in table["toggle_effects"].items() if r.get("fills") == c.target}
+        return set(fills) | {r["contents"] for r in fills.values()}
+    return set()
+
+
 def relevant(conditions: Iterable[Condition], world: World) -> _Model:
     """The objects the goal names, the tools and appliances its conditions need, and their places."""
     model = _Model(world)
@@ -85,21 +99,14 @@ def relevant(conditions: Iterable[Condition], world: World) -> _Model:
     wanted: set[str] = set()
     for c in conditions:
         wanted.add(c.obj)
-        if c.relation == "sliced":
-            wanted.add(table["tools"]["slice"])
-        elif c.relation == "cooked":
-            cooking = (
-                set(table["heat_sources"]) | {"Pot", "Pan"} | ({"Toaster"} if c.obj == "Bread" else set())
-            )
-            wanted |= cooking
-            model.targets |= cooking
+        wanted |= tools_for(c)
+        if c.relation == "cooked":
+            model.targets |= tools_for(c)
         elif c.relation == "filled":
             assert c.target is not None
             model.liquids.add(c.target)
-            wanted |= {a for a, r in table["toggle_effects"].items() if r.get("fills") == c.target}
-            contents = {r["contents"] for r in table["toggle_effects"].values() if r.get("fills") == c.target}
-            wanted |= contents
-            model.targets |= contents
+            fills = table["toggle_effects"].values()
+            model.targets |= {r["contents"] for r in fills if r.get("fills") == c.target}
         elif c.target and c.target != WORK_AREA_TYPE:
             wanted.add(c.target)
             model.targets.add(c.target)
