@@ -334,3 +334,32 @@ def test_the_dishes_list_says_how_a_dish_the_kitchen_lacks_can_be_made():
         "scene": "FloorPlan1",
     }
     assert plan(baking["goal"], baking["scene"], time_limit=2.0).schedule.has_solution
+
+
+def test_a_goal_the_person_typed_survives_choosing_another_kitchen(browser, server):
+    """The dishes of a newly chosen kitchen load after a moment; a goal typed meanwhile is the
+    person's own and stays (it used to become that kitchen's salad). Only choosing a dish
+    puts the dish's goal in the box, and the person's own goal starts in the chosen kitchen."""
+    from playwright.sync_api import expect
+
+    context, page, blocked = open_page(browser, server, "desktop")
+    failed: list[str] = []
+    page.on("response", lambda r: failed.append(f"{r.status} {r.url}") if r.status >= 400 else None)
+    try:
+        page.goto(server.url + "/")
+        expect(page.locator("#dish option[value=salad]")).to_be_enabled(timeout=20000)
+        page.wait_for_load_state("networkidle")
+        assert failed == [], f"the page asked for what the server does not have: {failed}"
+        page.select_option("#scene", "FloorPlan9")
+        page.fill("#goal", "make coffee and toast")
+        expect(page.locator("#dish option[value=salad]")).to_be_enabled(timeout=20000)
+        expect(page.locator("#dish option", has_text="loading")).to_have_count(0, timeout=20000)
+        assert page.input_value("#goal") == "make coffee and toast"
+        page.select_option("#dish", "salad")
+        assert page.input_value("#goal") == "make salad"
+        page.fill("#goal", "")  # an empty box takes the next kitchen's dish
+        page.select_option("#scene", "FloorPlan1")
+        expect(page.locator("#goal")).to_have_value("make salad", timeout=20000)
+        assert blocked == []
+    finally:
+        context.close()

@@ -58,8 +58,16 @@
       return o;
     }));
     const first = dishes.find((d) => d.supported && d.dish === "salad") || dishes.find((d) => d.supported);
-    if (first) { $("dish").value = first.dish; $("goal").value = first.goal; }
+    if (first) { $("dish").value = first.dish; suggest(first.goal); }
     dishNote();
+  }
+
+  // the goal box takes a dish's goal only while it holds no text of the person's own
+  let suggested = $("goal").value;
+  function suggest(goal) {
+    const typed = $("goal").value.trim();
+    if (!typed || typed === suggested.trim()) $("goal").value = goal;
+    suggested = goal;
   }
 
   // what the chosen dish needs from stand-ins, and which dishes this kitchen cannot make
@@ -75,13 +83,13 @@
   $("scene").addEventListener("change", () => loadDishes().catch((err) => { $("start-error").textContent = err.message; }));
   $("dish").addEventListener("change", () => {
     const d = dishes.find((x) => x.dish === $("dish").value);
-    if (d) $("goal").value = d.goal;
+    if (d) { $("goal").value = d.goal; suggested = d.goal; }  // a dish chosen: its goal
     dishNote();
   });
-  // the chosen dish's kitchen (its stand-ins variant where it needs one)
+  // the chosen dish's kitchen (its stand-ins variant where it needs one, for its own goal)
   function startScene() {
     const d = dishes.find((x) => x.dish === $("dish").value);
-    return d && d.scene ? d.scene : $("scene").value;
+    return d && d.scene && $("goal").value.trim() === d.goal.trim() ? d.scene : $("scene").value;
   }
   $("start-form").addEventListener("submit", async (ev) => {
     ev.preventDefault();
