@@ -37,6 +37,7 @@ COMMANDS = {
     ],
     "heron --help": [PY, "-m", "heron.cli", "--help"],
     "heron solve examples/salad_problem.json": [PY, "-m", "heron.cli", "solve", SALAD],
+    'heron plan "make a salad"': [PY, "-m", "heron.cli", "plan", "make a salad"],
 }
 TARGETS = {"heron --help": 0.3, "heron solve examples/salad_problem.json": 0.6}
 

@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 PROBE = """
@@ -48,6 +50,19 @@ def test_solve_of_the_salad_loads_no_pandas_scipy_networkx_or_session_and_is_opt
     assert "ortools.sat.python.cp_model" in modules
     for heavy in ("pandas", "scipy", "networkx", "yaml", "heron.session", "heron.baselines"):
         assert heavy not in modules, f"heron solve imported {heavy}"
+
+
+def test_plan_of_a_salad_loads_no_unified_planning_and_so_no_scipy_stats():
+    """The bundled Fast Downward is given HERON's own PDDL: unified-planning's environment
+    imports its engines, ConfigSpace and scipy.stats (over a second of a cold plan)."""
+    from heron.decompose import fast_downward
+
+    if not fast_downward.available():
+        pytest.skip("up-fast-downward's wheel layout differs: the unified-planning engine plans")
+    code, modules, out = loaded("plan", "make a salad", "--json")
+    assert code == 0 and json.loads(out)["schedule"]["status"] == "OPTIMAL"
+    for heavy in ("unified_planning", "ConfigSpace", "scipy.stats"):
+        assert heavy not in modules, f"heron plan imported {heavy}"
 
 
 def test_cp_models_pandas_helpers_still_work_after_the_lazy_import():

@@ -31,6 +31,10 @@ class ProblemError(HeronError):
     """A scheduling problem is malformed."""
 
 
+class PlanningError(HeronError):
+    """No sequence of sub-tasks reaches the goal in this kitchen (the message says what was asked)."""
+
+
 class ScheduleError(HeronError):
     """A schedule breaks a rule of its problem (raised by the validator)."""
 

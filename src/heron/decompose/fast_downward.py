@@ -20,7 +20,10 @@ import tempfile
 from functools import cache
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from heron.decompose.strips import Task
 
 # Fast Downward's exit codes (driver/returncodes.py) that mean "no plan exists".
 _UNSOLVABLE = {10, 11, 12}
@@ -93,26 +96,29 @@ def _lama_first() -> list[str]:
     return list(aliases.ALIASES["lama-first"])
 
 
-def plan(problem: Any) -> tuple[list[str] | None, str]:
-    """The names of the actions of a plan for `problem` (None if none exists), and a status word.
+def translate(domain: Path, problem: Path, sas: Path) -> None:
+    """Fast Downward's translation of the PDDL files `domain` and `problem`, written to `sas`.
 
     Not thread-safe (the translator keeps its options in a module global): the caller
     holds the planner lock.
     """
-    from unified_planning.io import PDDLWriter
-
     options, pddl_parser, normalize, pddl_to_sas = _translator()
-    writer = PDDLWriter(problem)
+    options.set_options([str(domain), str(problem), "--sas-file", str(sas)])
+    task = pddl_parser.open(domain_filename=str(domain), problem_filename=str(problem))
+    normalize.normalize(task)
+    with sas.open("w") as f:
+        pddl_to_sas(task).output(f)
+
+
+def plan(task: Task) -> tuple[list[str] | None, str]:
+    """The PDDL names of the actions of a plan for `task` (None if none exists), and a
+    status word. Not thread-safe (`translate`): the caller holds the planner lock."""
     with tempfile.TemporaryDirectory(prefix="heron-fd-") as tmp:
         names = ("domain.pddl", "problem.pddl", "output.sas", "plan")
         domain, prob, sas, out = (Path(tmp) / n for n in names)
-        writer.write_domain(str(domain))
-        writer.write_problem(str(prob))
-        options.set_options([str(domain), str(prob), "--sas-file", str(sas)])
-        task = pddl_parser.open(domain_filename=str(domain), problem_filename=str(prob))
-        normalize.normalize(task)
-        with sas.open("w") as f:
-            pddl_to_sas(task).output(f)
+        domain.write_text(task.domain())
+        prob.write_text(task.problem())
+        translate(domain, prob, sas)
         binary = _bin_dir() / "downward"
         with sas.open() as stdin:
             done = subprocess.run(
@@ -129,4 +135,4 @@ def plan(problem: Any) -> tuple[list[str] | None, str]:
             tail = (done.stderr + done.stdout).strip().splitlines()[-3:] or ["no output"]
             return None, f"exit code {done.returncode}: {' / '.join(tail)}"
         steps = [line.strip("() \n").split()[0] for line in out.read_text().splitlines() if line[:1] == "("]
-    return [writer.get_item_named(n).name for n in steps], "solved"
+    return steps, "solved"

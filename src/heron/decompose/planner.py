@@ -24,18 +24,13 @@ from functools import cache
 from typing import Any
 
 from heron.data_tables import data_table
-from heron.decompose import fast_downward
+from heron.decompose import fast_downward, strips
 from heron.decompose.shared_plans import SharedPlans
-from heron.errors import HeronError
+from heron.errors import PlanningError
 from heron.grounding import WORK_AREA_TYPE
 from heron.scene import Scene
 from heron.tasks import Condition, GoalSpec, SubTask, TaskGraph
 from heron.world import WORK_AREA, StepFailed, World
-
-
-class PlanningError(HeronError):
-    """No sequence of sub-tasks reaches the goal in this kitchen (the message says what was asked)."""
-
 
 WA = WORK_AREA
 _PLACEMENT_ON = {"StoveBurner", "CounterTop", "Plate", "SinkBasin", "DiningTable", "Shelf"}
@@ -381,44 +376,75 @@ def shared_plans_path() -> str | None:
     return _SHARED.path if _SHARED is not None else None
 
 
-def _run_planner(  # noqa: C901
+def _run_planner(
     model: _Model, initial: set[str], goal: list[tuple[str, bool]], conditions: tuple[Condition, ...]
 ) -> tuple[list[str], list[tuple[int, int]]]:
     """Solve with Fast Downward (pyperplan if unavailable); the steps and the deordered edges."""
+    task = strips_task(model, initial, goal)
+    keys = {a.name: a.key for a in task.actions}
+    plan = eliminate(model, initial, goal, [keys[name] for name in _solve_task(task, conditions)])
+    return [model.actions[k][0] for k in plan], deorder(model, initial, plan)
+
+
+def strips_task(model: _Model, initial: set[str], goal: list[tuple[str, bool]]) -> strips.Task:
+    """The grounded problem as a propositional task: facts named in order of first use
+    (each action's preconditions, then each effect's condition and fact; the goal; the
+    initial facts, sorted), as the planner has always named and ordered them."""
+    facts: dict[str, str] = {}
+
+    def lit(name: str, value: bool) -> strips.Literal:
+        if name not in facts:
+            facts[name] = strips.pddl_name("f_", name)
+        return facts[name], value
+
+    actions = [
+        strips.Action(
+            strips.pddl_name("a_", key),
+            key,
+            tuple(lit(n, v) for n, v in pre),
+            tuple(
+                (tuple(lit(n, v) for n, v in cond), lit(name, value)[0], value)
+                for cond, name, value in effects
+            ),
+        )
+        for key, (_task, pre, effects) in model.actions.items()
+    ]
+    goal_literals = tuple(lit(n, v) for n, v in goal)
+    for name in sorted(initial):
+        lit(name, True)
+    strips.unique(facts)
+    strips.unique({a.key: a.name for a in actions})
+    return strips.Task(
+        tuple(facts.values()), tuple(actions), frozenset(facts[n] for n in initial), goal_literals
+    )
+
+
+def up_problem(task: strips.Task) -> Any:
+    """The task as a unified-planning problem (for its engines: pyperplan, or Fast Downward's
+    own driver where the wheel's layout is not the one `fast_downward` expects)."""
     import unified_planning.shortcuts as up
 
     up.get_environment().credits_stream = None
-    fluents: dict[str, Any] = {}
+    fluents = {name: up.Fluent(name, up.BoolType()) for name in task.facts}
 
-    def f(name: str) -> Any:
-        if name not in fluents:
-            fluents[name] = up.Fluent("f_" + name.replace("__", "_X_"), up.BoolType())
-        return fluents[name]
-
-    def lit(name: str, value: bool) -> Any:
-        return f(name)() if value else up.Not(f(name)())
+    def lit(literal: strips.Literal) -> Any:
+        return fluents[literal[0]]() if literal[1] else up.Not(fluents[literal[0]]())
 
     problem = _problem_class()("heron")
-    keys: dict[str, str] = {}
-    for key, (_task, pre, effects) in model.actions.items():
-        action = up.InstantaneousAction("a_" + key.replace("__", "_X_"))
-        for name, value in pre:
-            action.add_precondition(lit(name, value))
-        for cond, name, value in effects:
-            condition = up.And(*[lit(n, v) for n, v in cond]) if cond else True
-            action.add_effect(f(name)(), value, condition)
+    for a in task.actions:
+        action = up.InstantaneousAction(a.name)
+        for literal in a.pre:
+            action.add_precondition(lit(literal))
+        for cond, name, value in a.effects:
+            action.add_effect(fluents[name](), value, up.And(*map(lit, cond)) if cond else True)
         problem.add_action(action)
-        keys[action.name] = key
-    for name, value in goal:
-        problem.add_goal(lit(name, value))
-    for name in sorted(initial):
-        f(name)
-    for name, fl in fluents.items():
-        problem.add_fluent(fl, default_initial_value=False)
-        if name in initial:
-            problem.set_initial_value(fl(), True)
-    plan = eliminate(model, initial, goal, [keys[name] for name in _solve_problem(problem, conditions)])
-    return [model.actions[k][0] for k in plan], deorder(model, initial, plan)
+    for literal in task.goal:
+        problem.add_goal(lit(literal))
+    for name, fluent in fluents.items():
+        problem.add_fluent(fluent, default_initial_value=False)
+        if name in task.initial:
+            problem.set_initial_value(fluent(), True)
+    return problem
 
 
 def eliminate(model: _Model, initial: set[str], goal: list[tuple[str, bool]], plan: list[str]) -> list[str]:
@@ -527,17 +553,19 @@ def _problem_class() -> Any:
     return KindOnceProblem
 
 
-def _solve_problem(problem: Any, conditions: tuple[Condition, ...]) -> list[str]:
-    """The names of the plan's actions, in order."""
+def _solve_task(task: strips.Task, conditions: tuple[Condition, ...]) -> list[str]:
+    """The names of the plan's actions, in order: by the wheel's Fast Downward from the
+    task's PDDL when it can (no unified-planning import), else by a unified-planning engine."""
+    if fast_downward.available():
+        actions, status = fast_downward.plan(task)
+        if actions is None:
+            raise _no_plan(conditions, "fast-downward", status)
+        return actions
     import unified_planning.shortcuts as up
     from unified_planning.engines import CompilationKind, PlanGenerationResultStatus
 
     engine = _engine()
-    if engine == "fast-downward" and fast_downward.available():
-        actions, status = fast_downward.plan(problem)
-        if actions is None:
-            raise _no_plan(conditions, engine, status)
-        return actions
+    problem = up_problem(task)
     if engine == "fast-downward":
         result = _fast_downward().solve(problem)
         plan = result.plan
