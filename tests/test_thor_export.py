@@ -57,9 +57,11 @@ def test_export_replays_with_every_action_succeeding_and_the_goal_met(exports, c
     assert waited == pytest.approx(times[-1], abs=0.01)
     assert {s["step"]["agentId"] for s in data["steps"] if s["type"] == "action"} == {0, 1}
     ctrl = open_controller(data, backend="fake")
-    outcome = replay_stream(data, ctrl)
+    seen: list[tuple[int, int]] = []
+    outcome = replay_stream(data, ctrl, progress=lambda done, total: seen.append((done, total)))
     assert outcome.ok, outcome.summary()
     assert outcome.actions == outcome.total == len(times)
+    assert seen == [(n, len(times)) for n in range(len(times) + 1)]  # the CLI's progress bar
     assert all(h["success"] for h in ctrl.history)
     assert data["goal_conditions"] and not outcome.unmet
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 from heron.agents import Team, default_team, load_team
@@ -425,11 +426,17 @@ def _looks_like_event_log(path: str | Path) -> bool:
     return first.lstrip().startswith("{") and '"type": "header"' in first and first.rstrip().endswith("}")
 
 
-def replay_thor(export: str | Path | dict, controller: str = "ai2thor", speed: float = math.inf):
+def replay_thor(
+    export: str | Path | dict,
+    controller: str = "ai2thor",
+    speed: float = math.inf,
+    progress: Callable[[int, int], None] | None = None,
+):
     """Replay an AI2-THOR export on a controller (`ai2thor`, or `fake` without Unity).
 
     Returns a `ReplayOutcome`: every action succeeded and the goal holds, or the first
-    failed step with AI2-THOR's errorMessage. Waits are slept for `seconds / speed`.
+    failed step with AI2-THOR's errorMessage. Waits are slept for `seconds / speed`;
+    `progress(done, total)` is called after each action (and once before the first).
     """
     from heron.executors.thor_stream import check_export, open_controller, replay_stream
     from heron.io import read_data_file
@@ -442,7 +449,7 @@ def replay_thor(export: str | Path | dict, controller: str = "ai2thor", speed: f
     data = check_export(export if isinstance(export, dict) else read_data_file(export), source)
     ctrl = open_controller(data, backend=controller)
     try:
-        return replay_stream(data, ctrl, speed=speed)
+        return replay_stream(data, ctrl, speed=speed, progress=progress)
     finally:
         ctrl.stop()
 

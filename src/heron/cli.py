@@ -151,6 +151,17 @@ TimeOpt = Annotated[
         "--time-limit", help="seconds the solver may use (0.001 to 86400)", callback=_between(0.001, 86400.0)
     ),
 ]
+#: simulate and bench re-plan reproducibly: CP-SAT's budget is its deterministic time, so the
+#: same seed gives the same trial on any machine, and a loaded one only takes longer.
+ReplanTimeOpt = Annotated[
+    float,
+    typer.Option(
+        "--time-limit",
+        help="each solve's budget in CP-SAT's deterministic seconds, for reproducible trials; "
+        "wall time differs with the machine's load (0.001 to 86400)",
+        callback=_between(0.001, 86400.0),
+    ),
+]
 GANTT_TYPES = (".png", ".svg", ".pdf")
 JsonOpt = Annotated[bool, typer.Option("--json", help="print JSON instead of the table")]
 StandinsOpt = Annotated[
@@ -293,7 +304,7 @@ def simulate(
     mode: Annotated[
         str, typer.Option("--mode", help="none | pause | goal_change | decline | fatigue")
     ] = "none",
-    time_limit: TimeOpt = 2.0,
+    time_limit: ReplanTimeOpt = 2.0,
     as_json: JsonOpt = False,
     gantt_path: GanttOpt = None,
     log: Annotated[Path | None, typer.Option("--log", help="write the event log (JSON lines)")] = None,
@@ -427,7 +438,9 @@ def export(
         actions = sum(1 for s in payload["steps"] if s["type"] == "action")
         out.print(f"{actions} controller.step payloads written to {output}", markup=False)
     if run:
-        _report_replay(api.replay_thor(payload, controller=controller), controller)
+        with _progress_bar(f"[{controller}] actions") as progress:
+            outcome = api.replay_thor(payload, controller=controller, progress=progress)
+        _report_replay(outcome, controller)
 
 
 @app.command("replay-thor")
@@ -444,7 +457,9 @@ def replay_thor(
     ] = 1.0,
 ) -> None:
     """Replay an exported stream on an AI2-THOR controller, stopping at the first failed action."""
-    _report_replay(api.replay_thor(file, controller=controller, speed=speed), controller)
+    with _progress_bar(f"[{controller}] actions") as progress:
+        outcome = api.replay_thor(file, controller=controller, speed=speed, progress=progress)
+    _report_replay(outcome, controller)
 
 
 def _report_replay(outcome, controller: str) -> None:
@@ -470,7 +485,7 @@ def bench(
     resume: Annotated[bool, typer.Option("--resume", help="continue the result store in --out")] = False,
     seed: Annotated[int, typer.Option("--seed", min=0)] = 0,
     llm: Annotated[str | None, typer.Option("--llm", help="decompose with this LLM (answers cached)")] = None,
-    time_limit: TimeOpt = 1.0,
+    time_limit: ReplanTimeOpt = 1.0,
     workers: Annotated[
         int | None, typer.Option("--workers", help="processes (default: all cores)", min=1, max=1024)
     ] = None,
@@ -517,15 +532,16 @@ def bench(
 
 
 @contextlib.contextmanager
-def _progress_bar(what: str, total: int) -> Iterator[Callable[[int, int], None]]:
-    """A progress bar on stderr; yields the `progress(done, total)` callback that moves it."""
+def _progress_bar(what: str, total: int | None = None) -> Iterator[Callable[[int, int], None]]:
+    """A progress bar on stderr; yields the `progress(done, total)` callback that moves it
+    (`total` None: the first call says it)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn())
     with Progress(*columns, TimeElapsedColumn(), console=Console(stderr=True)) as bar:
         job = bar.add_task(what, total=total)
-        yield lambda done, _total: bar.update(job, completed=done)
+        yield lambda done, of: bar.update(job, completed=done, total=of)
 
 
 def _bench_names(

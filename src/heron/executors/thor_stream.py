@@ -300,13 +300,20 @@ def check_export(data: Any, source: str = "the export") -> dict:
 
 
 def replay_stream(
-    data: dict, controller: Any, speed: float = math.inf, sleep: Callable[[float], None] = time.sleep
+    data: dict,
+    controller: Any,
+    speed: float = math.inf,
+    sleep: Callable[[float], None] = time.sleep,
+    progress: Callable[[int, int], None] | None = None,
 ) -> ReplayOutcome:
-    """Step every action on `controller` (waits scaled by 1/speed); stop at the first failure."""
+    """Step every action on `controller` (waits scaled by 1/speed); stop at the first failure.
+    `progress(done, total)`: once before the first action and after each one."""
     check_export(data)
     steps = data["steps"]
     actions = [s for s in steps if s.get("type") == "action"]
     done = 0
+    if progress is not None:
+        progress(0, len(actions))
     for n, item in enumerate(steps):
         if item.get("type") == "wait":
             if math.isfinite(speed) and speed > 0:
@@ -325,6 +332,8 @@ def replay_stream(
                 error=meta.get("errorMessage") or "no error message",
             )
         done += 1
+        if progress is not None:
+            progress(done, len(actions))
     unmet = goal_unmet(
         controller.last_event.metadata["objects"], data.get("goal_conditions", []), data.get("proxies", {})
     )
