@@ -34,9 +34,12 @@ def test_plan_from_graph_prints_a_valid_schedule_and_gantt(run_cli, tmp_path):
     code, out, err = run_cli(
         "plan", "--graph", EXAMPLES / "salad_graph.json", "--scene", "FloorPlan1", "--json", "--gantt", png
     )
-    assert code == 0, err
+    # the paper's graph was written for a knife on the counter; FloorPlan1 keeps it in a closed drawer
+    assert code == 3, err
     data = json.loads(out)
     assert len(data["tasks"]) == 11 and data["dependencies"]
+    assert data["runs_as_given"] is False and len(data["problems"]) == 1
+    assert "pickup_Knife: the Knife is inside the closed Drawer" in data["problems"][0]
     from heron.api import plan_graph
 
     plan = plan_graph(EXAMPLES / "salad_graph.json", "FloorPlan1")
@@ -54,11 +57,73 @@ def test_a_graph_that_cannot_run_as_scheduled_is_said_so(run_cli, tmp_path):
     graph = json.loads((EXAMPLES / "salad_graph.json").read_text())
     loose = _write(tmp_path, "loose.json", json.dumps({"tasks": graph["tasks"], "dependencies": []}))
     code, out, err = run_cli("plan", "--graph", loose, "--scene", "FloorPlan1")
-    assert code == 0 and "Makespan" in out
-    assert "put_Tomato_in_Bowl: the Tomato has not been fetched yet" in err
-    assert "pickup_Knife: the Knife is inside the closed Drawer; open it first" in err
-    code, _, err = run_cli("plan", "make a salad", "--scene", "FloorPlan1")
-    assert code == 0 and "as scheduled" not in err  # HERON's own graphs run as scheduled
+    assert code == 3 and "Makespan" in out
+    assert "put_Tomato_in_Bowl: the Tomato has not been fetched yet" in out
+    assert "pickup_Knife: the Knife is inside the closed Drawer; open it first" in out
+    code, out, err = run_cli("plan", "make a salad", "--scene", "FloorPlan1")
+    assert code == 0 and "as scheduled" not in err + out  # HERON's own graphs run as scheduled
+    assert "WARNING" not in out
+
+
+def test_a_plan_that_cannot_run_is_no_clean_success(run_cli, tmp_path):
+    """A slice before the knife is fetched (and the tomato never fetched): the schedule is
+    printed, but below a WARNING naming both steps, and the exit code is 3; the JSON says
+    so too, and carries the explanation when --explain is asked for."""
+    graph = {"tasks": ["slice_Tomato", "pickup_Knife"], "dependencies": [["slice_Tomato", "pickup_Knife"]]}
+    path = _write(tmp_path, "g.json", json.dumps(graph))
+    code, out, err = run_cli("plan", "--graph", path)
+    assert code == 3, err
+    lines = out.splitlines()
+    assert lines[0].startswith("WARNING: this plan cannot run as given (2 step(s) would fail; exit code 3)")
+    assert "slice_Tomato: the Tomato has not been fetched" in lines[1]
+    assert "pickup_Knife: the Knife is inside the closed Drawer" in lines[2]
+    assert any(line.startswith("--- Optimal Schedule") for line in lines[3:])
+    code, out, err = run_cli("plan", "--graph", path, "--json", "--explain")
+    assert code == 3, err
+    data = json.loads(out)
+    assert data["runs_as_given"] is False and len(data["problems"]) == 2 and data["notes"] == []
+    rows = {(r["task"], r["agent"]): r for r in data["explanation"]["rows"]}
+    assert set(rows) == {(t, a) for t in graph["tasks"] for a in ("human", "robot")}
+    robot_slices = rows["slice_Tomato", "robot"]
+    assert robot_slices["capable"] is False and "knife work" in robot_slices["reason"]
+    assert data["explanation"]["work_area"]
+
+
+def test_a_team_that_cannot_do_the_goal_fails_alike_in_plan_and_simulate(run_cli, tmp_path):
+    """A robot alone cannot slice (the knife rule of capability_rules.yaml): `plan` and
+    `simulate` both exit 1 with the same reason, naming the rule and the fix."""
+    team = _write(tmp_path, "robot.json", json.dumps({"agents": [{"id": "r1", "kind": "robot"}]}))
+    why = (
+        "task 'slice_Tomato': no agent of the team can do it (r1: rule: knife work needs human "
+        "dexterity and is unsafe for the robot (sharp tool)); add a human to the team file "
+        "(heron/data/capability_rules.yaml allows it)"
+    )
+    code, out, err = run_cli("plan", "make a salad", "--agents", team)
+    assert code == 1 and f"[Optimizer] No schedule (Status: INFEASIBLE): {why}" in out, out + err
+    code, out, err = run_cli("simulate", "make a salad", "--agents", team, "--json")
+    assert code == 1 and f"[Optimizer] No schedule (Status: INFEASIBLE): {why}" in err, out + err
+    assert json.loads(out)["success"] is False
+
+
+def test_bench_refuses_a_team_that_cannot_do_a_task(run_cli, tmp_path):
+    """0h1r cannot slice the salad's tomato: refused before any trial (nothing written)."""
+    code, out, err = run_cli("bench", "--teams", "0h1r", "--trials", "1", "--out", tmp_path / "b")
+    assert code == 2
+    assert (
+        "team 0h1r cannot do salad in its paper kitchen: task 'slice_Tomato': no agent of the team "
+        "can do it (robot: rule: knife work" in err + out
+    )
+    assert "drop 0h1r from --teams, or salad from --tasks" in err + out
+    assert not (tmp_path / "b").exists()
+
+
+def test_plan_json_carries_the_notes(run_cli):
+    """'3 salads' is planned as one: the note that says so is in the JSON, not only on stderr."""
+    code, out, err = run_cli("plan", "make 3 salads", "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["notes"] == ["you asked for 3 of salad; HERON plans one (one of each dish)"]
+    assert data["runs_as_given"] is True and data["problems"] == [] and "explanation" not in data
 
 
 def test_a_step_the_kitchen_cannot_do_is_said_so(run_cli, tmp_path):
@@ -66,8 +131,8 @@ def test_a_step_the_kitchen_cannot_do_is_said_so(run_cli, tmp_path):
     steps), and the schedule is still printed; the slice before its pickup ends gets one too."""
     graph = {"tasks": ["pickup_Apple", "slice_Apple", "toggle_on_Fridge"], "dependencies": []}
     code, out, err = run_cli("plan", "--graph", _write(tmp_path, "g.json", json.dumps(graph)))
-    assert code == 0 and "Makespan" in out and "toggle_on_Fridge |" in out
-    notes = [line for line in err.splitlines() if line.startswith("note:")]
+    assert code == 3 and "Makespan" in out and "toggle_on_Fridge |" in out
+    notes = [line for line in out.splitlines() if line.startswith("  ! ")]
     assert len(notes) == 2, err
     assert any("toggle_on_Fridge: a Fridge cannot be switched on or off" in n for n in notes)
     assert any("remove or replace the step" in n for n in notes)
@@ -116,7 +181,7 @@ def test_a_log_and_an_export_given_to_the_wrong_replay_say_which_command(run_cli
 
 def test_plan_explain_gives_reasons(run_cli):
     code, out, _ = run_cli("plan", "--graph", EXAMPLES / "salad_graph.json", "--explain")
-    assert code == 0
+    assert code == 3  # FloorPlan1's knife is in a closed drawer (see above)
     assert "knife work" in out and "work area" in out
 
 

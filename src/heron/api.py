@@ -9,7 +9,7 @@ from pathlib import Path
 from heron.agents import Team, default_team, load_team
 from heron.data_tables import data_table
 from heron.errors import GraphError, HeronError, ProblemError, SceneError, closest_names
-from heron.estimate import Estimate, Estimator
+from heron.estimate import Estimate, Estimator, nobody_can
 from heron.estimate.physics import PhysicsEstimator
 from heron.io import read_data_file
 from heron.learning import CalibrationStore, HierarchicalLearner
@@ -22,20 +22,38 @@ from heron.tasks import GoalSpec, SubTask, TaskGraph
 
 
 class Plan(Frozen):
-    """A task graph, its estimate, and the schedule computed from it."""
+    """A task graph, its estimate, and the schedule computed from it.
+
+    `problems` names each step that cannot run as scheduled in the scene (a hand-written
+    graph lacking a step or a dependency): such a plan is not a success. `notes` are the
+    rest of what the pipeline has to say (a quantity it does not plan, an LLM answer repaired).
+    """
 
     scene: str
     graph: TaskGraph
     estimate: Estimate
     schedule: Schedule
     notes: tuple[str, ...] = ()
+    problems: tuple[str, ...] = ()
 
     @property
     def problem(self) -> Problem:
         return self.estimate.problem
 
+    @property
+    def runs_as_given(self) -> bool:
+        """Whether every scheduled step can run in the scene when it is scheduled."""
+        return not self.problems
+
     def to_dict(self) -> dict:
-        return {"scene": self.scene, **self.graph.to_paper_json(), "schedule": self.schedule.to_dict()}
+        return {
+            "scene": self.scene,
+            **self.graph.to_paper_json(),
+            "runs_as_given": self.runs_as_given,
+            "problems": list(self.problems),
+            "notes": list(self.notes),
+            "schedule": self.schedule.to_dict(),
+        }
 
 
 def load_graph(path: str | Path) -> TaskGraph:
@@ -81,8 +99,10 @@ def plan_graph(
         problem = _human_running(problem, graph, human_doing)
         est = est.replace(problem=problem)
     schedule = solve(problem, solver=solver, time_limit=time_limit)
-    notes = _runs_as_scheduled(graph, scene, est.work_area or work_area, schedule)
-    return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule, notes=notes)
+    if not schedule.has_solution and (why := nobody_can(est, (t.id for t in problem.open_tasks()))):
+        schedule = schedule.replace(reason=why)
+    problems = _runs_as_scheduled(graph, scene, est.work_area or work_area, schedule)
+    return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule, problems=problems)
 
 
 def _runs_as_scheduled(

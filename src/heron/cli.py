@@ -197,10 +197,9 @@ def schedule_lines(schedule: Schedule, now: float = 0.0, problem: Problem | None
     return lines
 
 
-def _print_schedule(schedule: Schedule, problem: Problem, as_json: bool, extra: dict | None = None) -> None:
+def _print_schedule(schedule: Schedule, problem: Problem, as_json: bool) -> None:
     if as_json:
-        payload = {**(extra or {}), "schedule": schedule.to_dict()} if extra else schedule.to_dict()
-        out.print_json(json.dumps(payload))
+        out.print_json(json.dumps(schedule.to_dict()))
         return
     _print_lines(schedule_lines(schedule, problem.now, problem))
 
@@ -248,11 +247,20 @@ def plan(
     time_limit: TimeOpt = 10.0,
     as_json: JsonOpt = False,
     gantt_path: GanttOpt = None,
-    explain: Annotated[bool, typer.Option("--explain", help="say who may do what, and why")] = False,
+    explain: Annotated[
+        bool,
+        typer.Option("--explain", help="say who may do what, and why (with --json: its 'explanation' field)"),
+    ] = False,
     work_area: Annotated[str | None, typer.Option("--work-area", help="CounterTop id to gather at")] = None,
     standins: StandinsOpt = False,
 ) -> None:
-    """Plan a goal (or a task graph file) in a scene: decompose, estimate, schedule."""
+    """Plan a goal (or a task graph file) in a scene: decompose, estimate, schedule.
+
+    Exit code 0: a plan that runs as given; 1: no schedule; 2: bad input; 3: a schedule
+    some of whose steps cannot run in the scene as given (a hand-written graph lacking a
+    step or a dependency): it is printed below a WARNING naming each such step (in JSON:
+    "runs_as_given": false and "problems").
+    """
     if (goal is None) == (graph is None):
         raise HeronError('give either a GOAL ("make a salad") or --graph FILE, not both or neither')
     _check_gantt(gantt_path)
@@ -263,11 +271,55 @@ def plan(
         result = api.plan(goal, scene, agents, llm=llm, standins=standins, **common)
     for note in result.notes:
         print(f"note: {printable(note)}", file=sys.stderr)
-    if explain and not as_json:
-        _explain(result.estimate)
-    _print_schedule(result.schedule, result.problem, as_json, extra=result.to_dict() if as_json else None)
+    if as_json:
+        payload = result.to_dict()
+        if explain:
+            payload["explanation"] = _explanation(result.estimate)
+        out.print_json(json.dumps(payload))
+    else:
+        if explain:
+            _explain(result.estimate)
+        _print_lines(_cannot_run_lines(result.problems))
+        _print_lines(schedule_lines(result.schedule, result.problem.now, result.problem))
     _maybe_gantt(result.schedule, result.problem, gantt_path, as_json)
     _exit_for(result.schedule)
+    if result.problems:
+        raise typer.Exit(CANNOT_RUN_EXIT)
+
+
+#: `heron plan`'s exit code when it found a schedule some of whose steps cannot run in the
+#: scene as given (1: no schedule; 2: bad input). The plan is still printed, so that a script
+#: can show it, but a script checking only the exit code never takes it for a success.
+CANNOT_RUN_EXIT = 3
+
+
+def _cannot_run_lines(problems: tuple[str, ...]) -> list[str]:
+    """The warning printed above a schedule whose steps cannot all run as given."""
+    if not problems:
+        return []
+    return [
+        f"WARNING: this plan cannot run as given ({len(problems)} step(s) would fail; "
+        f"exit code {CANNOT_RUN_EXIT}):",
+        *(f"  ! {printable(p)}" for p in problems),
+    ]
+
+
+def _explanation(est: Estimate) -> dict:
+    """`--explain` as JSON: the rows of the table `_explain` prints, and the work area."""
+    return {
+        "work_area": est.work_area,
+        "rows": [
+            {
+                "task": n.task,
+                "agent": n.agent,
+                "capable": n.capable,
+                "seconds": n.seconds,
+                "reason": n.reason,
+                "parts": [{"label": label, "seconds": s} for label, s in n.parts],
+            }
+            for n in est.notes
+        ],
+    }
 
 
 @app.command()
@@ -360,6 +412,7 @@ def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) ->
     from heron.trace import format_trace
 
     results = session.results()
+    first = session.replans[0].schedule if session.replans else None
     if as_json:
         payload = {
             **results,
@@ -402,6 +455,10 @@ def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) ->
         )
         if not as_json:
             _print_lines([f"Gantt chart written to {written}"])
+    if first is not None and not first.has_solution:
+        # as `heron plan` does: the team cannot even start the goal (not a trial that went wrong)
+        print(f"[Optimizer] No schedule (Status: {first.status}): {printable(first.reason)}", file=sys.stderr)
+        raise typer.Exit(1)
 
 
 ControllerOpt = Annotated[
@@ -549,7 +606,7 @@ def _bench_names(
 ) -> tuple[list[str], list[str], list[str], list[str]]:
     """The comma lists of `heron bench`, each name checked before any trial runs."""
     from heron.baselines import get_method
-    from heron.experiment import parse_team, trial_scene
+    from heron.experiment import check_teams, parse_team, trial_scene
 
     task_list, method_list = _names(tasks, "--tasks"), _names(methods, "--methods")
     team_list, scene_list = _names(teams, "--teams"), _names(scenes, "--scenes")
@@ -560,6 +617,7 @@ def _bench_names(
     for t in task_list:
         for sc in scene_list:
             trial_scene(t, sc)
+    check_teams(task_list, team_list, scene_list)
     return task_list, method_list, team_list, scene_list
 
 

@@ -81,6 +81,23 @@ def trial_scene(task: str, scene: str) -> Scene:
     return benchmark_scene(task, None if scene == PAPER_SCENE else scene)
 
 
+def check_teams(tasks: Iterable[str], teams: Iterable[str], scenes: Iterable[str]) -> None:
+    """Refuse a team that cannot do a task (a robot-only team and a slice) before any trial
+    runs: its trials would all fail, and fail alike for every method."""
+    from heron.estimate import nobody_can
+    from heron.estimate.physics import PhysicsEstimator
+
+    for task in tasks:
+        for scene in scenes:
+            graph, sc = _recipe_graph(task, scene)
+            for team in teams:
+                est = PhysicsEstimator().estimate(graph.reduced(), sc, parse_team(team))
+                fix = f"drop {team} from --teams, or {task} from --tasks (a team with a human can, e.g. 1h1r)"
+                if why := nobody_can(est, fix=fix):
+                    where = "its paper kitchen" if scene == PAPER_SCENE else scene
+                    raise HeronError(f"team {team} cannot do {task} in {where}: {why}")
+
+
 def grid(
     tasks: Iterable[str],
     methods: Iterable[str],

@@ -42,7 +42,7 @@ from heron.agents import Team
 from heron.decline import Question, blocked_by, goal_without, only_serving, question_text
 from heron.decompose import DECOMPOSERS, Decomposer
 from heron.errors import ScheduleError, SessionError
-from heron.estimate import ESTIMATORS, Estimate, Estimator
+from heron.estimate import ESTIMATORS, Estimate, Estimator, nobody_can
 from heron.events import (
     Answered,
     Asked,
@@ -972,6 +972,9 @@ class Session:
     def install(self, trigger: str, schedule: Schedule) -> None:
         """Make `schedule` (solved for `plan_request()`) the plan and log the re-plan."""
         if not schedule.has_solution:
+            open_tasks = (t.id for t in self.current_problem().open_tasks())
+            if nobody := nobody_can(self.estimate, open_tasks):
+                schedule = schedule.replace(reason=nobody)
             self.failures.append(f"re-plan at {self.now:.2f}s ({trigger}) failed: {schedule.reason}")
         # against the last solved plan (not its live re-timing, which depends on when it was read)
         previous = self.replans[-1].schedule if self.replans else None
