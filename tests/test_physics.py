@@ -214,3 +214,20 @@ def test_simulating_coffee_with_the_mug_in_the_machine_waits_for_the_brewing():
 
     results = simulate("make coffee", "FloorPlan19", seed=1, mode="pause").results()
     assert results["success"] and results["final_makespan"] >= 45.0 + 2 * 1.0
+
+
+def test_an_agent_start_off_the_floor_grid_is_an_error_like_an_object(fp1):
+    """The start 140 m east of the easternmost floor point (same z): 140.0 m off, over the
+    6 m objects get; it was accepted and the first walk timed from the nearest point."""
+    from heron.api import plan
+    from heron.errors import SceneError
+    from heron.scene import Scene
+
+    data = fp1.model_dump(mode="json", by_alias=True)
+    east = max(fp1.reachable_positions, key=lambda p: p.x)
+    start = {"x": east.x + 140.0, "y": fp1.agent_start.y, "z": east.z}
+    off = r"agent_start \(.*\) in scene FloorPlan1 is 140\.0 m from the nearest"
+    with pytest.raises(SceneError, match=off):
+        plan("make a salad", Scene.model_validate({**data, "agent_start": start}), time_limit=2.0)
+    near = {"x": east.x + 5.0, "y": fp1.agent_start.y, "z": east.z}  # 5 m: within the rule
+    assert plan("make a salad", Scene.model_validate({**data, "agent_start": near}), time_limit=2.0)

@@ -56,3 +56,50 @@ def test_unknown_scene_and_scene_from_path(tmp_path):
     bad.write_text('{"scene": "Mine", "agent_start": {"x": 0, "z": 0}, "objects": [], "colour": 1}')
     with pytest.raises(SceneError, match="colour"):
         load_scene(bad)
+
+
+def _fp1_data() -> dict:
+    return load_scene("FloorPlan1").model_dump(mode="json", by_alias=True)
+
+
+def test_a_parent_receptacle_that_is_no_object_is_refused():
+    """The tomato's counter id with one digit off: refused, naming the tomato, the id and
+    the real counter as the closest id (it was accepted, a container nobody could find)."""
+    from heron.errors import SceneError
+    from heron.scene import scene_from_data
+
+    data = _fp1_data()
+    for o in data["objects"]:
+        if o["type"] == "Tomato":
+            o["parent_receptacles"] = ["CounterTop|-00.08|+01.15|00.01"]
+    with pytest.raises(SceneError) as err:
+        scene_from_data(data, "mine.json")
+    text = str(err.value)
+    assert "invalid scene mine.json" in text
+    tomato, wrong = "Tomato|-00.39|+01.14|-00.81", "CounterTop|-00.08|+01.15|00.01"
+    assert f"object {tomato!r} lists parent_receptacles {wrong!r}, which is no object" in text
+    assert "closest ids: CounterTop|-00.08|+01.15|00.00" in text
+
+
+def test_an_object_type_ai2thor_lacks_is_kept_with_a_shown_warning(tmp_path, caplog):
+    """"Letuce" is no AI2-THOR type: the scene loads (user scenes may bring new types) but a
+    warning names it and suggests Lettuce; FloorPlan1 as shipped gets none."""
+    import json
+    import logging
+
+    data = _fp1_data()
+    for o in data["objects"]:
+        if o["type"] == "Lettuce":
+            o["type"] = "Letuce"
+            o["id"] = "Letuce" + o["id"][len("Lettuce") :]
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps(data))
+    with caplog.at_level(logging.WARNING, logger="heron.scene"):
+        scene = load_scene(path)
+    assert "Letuce" in scene.types()
+    warnings = [r.getMessage() for r in caplog.records]
+    assert len(warnings) == 1, warnings
+    head = f"scene {path}: object type 'Letuce' (Letuce|-01.81|+00.97|-00.94) is not an AI2-THOR type"
+    assert head in warnings[0]
+    assert "did you mean Lettuce or LettuceSliced?" in warnings[0]
+    assert load_scene("FloorPlan1").unknown_types() == []

@@ -8,6 +8,7 @@ paper's) resolve to the same type's object nearest in position, within 0.1 m.
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 from functools import cached_property
@@ -20,6 +21,8 @@ from heron.errors import SceneError, closest_names
 from heron.io import format_validation_error, read_data_file
 from heron.limits import limit
 from heron.model import Frozen
+
+log = logging.getLogger(__name__)
 
 ALIAS_TOLERANCE_M = 0.1
 _ID_RE = re.compile(r"^([A-Za-z]+)\|([+-]?\d+\.\d+)\|([+-]?\d+\.\d+)\|([+-]?\d+\.\d+)(?:\|.*)?$")
@@ -103,7 +106,35 @@ class Scene(Frozen):
             seen.add(obj.id)
         if not self.objects:
             raise ValueError("the scene has no objects")
+        for obj in self.objects:
+            for parent in obj.parent_receptacles:
+                if parent not in seen:
+                    raise ValueError(
+                        f"object {obj.id!r} lists parent_receptacles {parent!r}, which is no object of "
+                        f"the scene; closest ids: {closest_names(parent, sorted(seen))}"
+                    )
         return self
+
+    def unknown_types(self, label: str | None = None) -> list[str]:
+        """A note per object type that is not an AI2-THOR type (`data/object_types.json`),
+        with the closest ones: a typo ("Letuce") would otherwise just be a new type that no
+        goal finds. A scene may bring types of its own, so this warns and does not refuse."""
+        import difflib
+
+        from heron.data_tables import data_table
+
+        known = list(data_table("object_types.json")["types"])
+        notes = []
+        for t in self.types():
+            if t in known:
+                continue
+            close = difflib.get_close_matches(t, known, n=3, cutoff=0.6)
+            hint = f"did you mean {' or '.join(close)}?" if close else "no AI2-THOR type is close"
+            notes.append(
+                f"scene {label or self.name}: object type {t!r} ({self.of_type(t)[0].id}) is not an "
+                f"AI2-THOR type; {hint} (kept as a type of this scene: fix the spelling if it is a typo)"
+            )
+        return notes
 
     @cached_property
     def _by_id(self) -> dict[str, SceneObject]:
@@ -202,8 +233,10 @@ def load_scene(name_or_path: str | Path) -> Scene:
         data = read_data_file(Path(str(resources.files("heron.data") / "scenes" / f"{text}.json")))
         label = text
     elif text.endswith((".json", ".yaml", ".yml")) or Path(text).exists():
-        data = read_data_file(text)
-        label = text
+        scene = scene_from_data(read_data_file(text), text)
+        for note in scene.unknown_types(text):
+            log.warning("warning: %s", note)
+        return scene
     else:
         raise SceneError(
             f"unknown scene {text!r}; use a bundled name ("

@@ -22,6 +22,11 @@ from heron.scene import Scene
 
 GRID_STEP = 0.25
 
+#: The farthest an object, or the agents' start, may lie from the walkable floor (m): the
+#: 30 AI2-THOR kitchens reach 4.8 (a cabinet in FloorPlan19); farther is a scene error,
+#: not a free carry or walk.
+OFF_GRID_LIMIT = 6.0
+
 
 def trapezoid_time(distance: float, v_max: float, accel: float) -> float:
     """Seconds to cover `distance` from rest to rest with speed and acceleration limits."""
@@ -79,7 +84,15 @@ class NavGrid:
         n = len(pts)
         graph = coo_matrix((weights, (rows, cols)), shape=(n, n)).tocsr()
         _, labels = connected_components(graph, directed=False)
-        start_idx = int(tree.query([scene.agent_start.x, scene.agent_start.z])[1])
+        start_dist, start_idx = tree.query([scene.agent_start.x, scene.agent_start.z])
+        start_idx = int(start_idx)
+        if start_dist > OFF_GRID_LIMIT:
+            a = scene.agent_start
+            raise SceneError(
+                f"agent_start ({a.x:g}, {a.z:g}) in scene {scene.name} is {start_dist:.1f} m from the "
+                f"nearest reachable floor point (at most {OFF_GRID_LIMIT:g} m, as for objects): "
+                "check agent_start and the scene's reachable_positions"
+            )
         keep = np.flatnonzero(labels == labels[start_idx])
         self.points = pts[keep]
         self.disconnected = len(keep) < n

@@ -25,16 +25,12 @@ from heron.agents import AgentSpec, Team
 from heron.data_tables import data_table
 from heron.errors import SceneError
 from heron.estimate import Estimate, Note
-from heron.estimate.navigation import NavGrid, nav_grid, navigation_time
+from heron.estimate.navigation import OFF_GRID_LIMIT, NavGrid, nav_grid, navigation_time
 from heron.grounding import Grounding, ground_graph, work_area_object
 from heron.problem import AgentTravel, Problem, ProblemAgent, ProblemTask
 from heron.scene import Scene, SceneObject
 from heron.tasks import SubTask, TaskGraph
 from heron.world import World
-
-#: The farthest an object may lie from the walkable floor (m): the 30 AI2-THOR kitchens
-#: reach 4.8 (a cabinet in FloorPlan19); farther is a scene error, not a free carry.
-OFF_GRID_LIMIT = 6.0
 
 #: Tasks that hold an appliance or the one knife for their whole duration.
 _RESOURCE_VERBS = {"heat", "boil", "slice"}
