@@ -159,3 +159,23 @@ def test_a_schedule_copy_is_validated_like_a_new_one(field):
     assert schedule.replace(**{field: 1.0}).model_dump()[field] == 1.0
     with pytest.raises(ValidationError, match=field):
         schedule.replace(**{field: -5.0})
+
+
+def test_a_task_with_nothing_unattended_frees_its_agent_at_its_end_despite_rounding():
+    """5.783 + 9.934 is 15.716999999999999 in floating point: the pickup ending at 15.717
+    (FloorPlan1's pickup_Knife) frees its agent at 15.717, not 2e-15 s earlier (the Gantt
+    called it unattended); a pot boiling 10 of its 30 s frees its agent at 20 + 1.5 = 21.5."""
+    problem = Problem.model_validate(
+        {
+            "agents": HR,
+            "tasks": [
+                {"id": "pickup_Knife", "duration": {"human": 9.934}},
+                {"id": "boil_Water", "duration": {"human": 30.0}, "unattended": 10.0},
+            ],
+        }
+    )
+    assert 5.783 + 9.934 < 15.717  # the rounding the tolerance absorbs
+    pickup = Entry(task="pickup_Knife", agent="human", start=5.783, end=15.717)
+    assert problem.free_of(pickup) == 15.717
+    boil = Entry(task="boil_Water", agent="human", start=1.5, end=31.5)
+    assert problem.free_of(boil) == 21.5

@@ -191,7 +191,7 @@ def schedule_lines(schedule: Schedule, now: float = 0.0, problem: Problem | None
     for e in sorted(schedule.entries, key=lambda e: (e.start, e.agent, e.task)):
         travel = f"  (travel {e.travel:.2f}s)" if e.travel > 0 else ""
         at = problem.free_of(e) if problem is not None and problem.find_task(e.task) is not None else e.end
-        free = f"  (free at {at:.2f}s; it runs on its own)" if round(at, 2) < round(e.end, 2) else ""
+        free = f"  (free at {at:.2f}s; it runs on its own)" if at < e.end else ""
         span = f"{e.start:.2f} → {e.end:.2f}"
         lines.append(f"- {printable(e.task)} | {printable(e.agent)} | {span}{travel}{free}")
     return lines

@@ -318,11 +318,21 @@ class Problem(Frozen):
 
     def free_of(self, entry: Entry) -> float:
         """When `entry`'s agent is free of it: after its attended part (for a process the
-        agent has left running, now), never before the entry starts nor after it ends."""
-        return min(entry.end, max(entry.start, self.released_at(entry.task, entry.agent, entry.start)))
+        agent has left running, now), never before the entry starts nor after it ends.
+
+        Within `FREE_TOLERANCE` of the end is the end: start + attended of a task with
+        nothing unattended falls 1e-15 s short of the end in floating point, and every
+        reader (the table's "free at", the Gantt's "(unattended)") tests `free < end`."""
+        free = min(entry.end, max(entry.start, self.released_at(entry.task, entry.agent, entry.start)))
+        return entry.end if entry.end - free <= FREE_TOLERANCE else free
 
     def to_json(self) -> str:
         return self.model_dump_json(indent=2, exclude_defaults=True)
+
+
+#: Seconds below which a task's agent being free before its end is float rounding, not
+#: a process left running (schedules print times to 0.01 s and store them to 0.001 s).
+FREE_TOLERANCE = 1e-6
 
 
 def load_problem(path: str | Path) -> Problem:
