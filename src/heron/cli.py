@@ -447,6 +447,10 @@ def _report_trial(session, goal: str, as_json: bool, gantt_path: Path | None) ->
             kinds={a.id: a.kind for a in session.team.agents},
             title=f"Executed: {goal} (makespan {results['final_makespan']:.2f} s)",
             marks=marks,
+            called_off=tuple(
+                Entry(task=e.task, agent=e.agent, start=e.start, end=e.end or e.start, travel=e.travel)
+                for e in session.called_off
+            ),
             unattended={
                 e.task: (e.end or e.released) - e.released
                 for e in session.done.values()

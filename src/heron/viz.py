@@ -27,9 +27,12 @@ def draw_gantt(
     title: str | None = None,
     marks: list[tuple[float, str]] | None = None,
     unattended: dict[str, float] | None = None,
+    called_off: tuple[Entry, ...] = (),
 ) -> Figure:
-    """Draw `schedule` on `ax` (a new figure if None) and return the figure; `marks` are labelled times."""
-    lanes = sorted({e.agent for e in schedule.entries})
+    """Draw `schedule` on `ax` (a new figure if None) and return the figure; `marks` are
+    labelled times (marks at one instant share one line and one label); `called_off` are
+    tasks stopped part-way (a goal change no longer needed them), drawn where they ran."""
+    lanes = sorted({e.agent for e in (*schedule.entries, *called_off)})
     if ax is None:
         import matplotlib.pyplot as plt
 
@@ -39,7 +42,9 @@ def draw_gantt(
         colour = _COLOURS.get(kinds.get(agent, ""), "#55A868")
         for e in (e for e in schedule.entries if e.agent == agent):
             _draw_entry(ax, row, e, colour, (unattended or {}).get(e.task, 0.0))
-    for t, label in marks or []:
+        for e in (e for e in called_off if e.agent == agent):
+            _draw_called_off(ax, row, e, colour)
+    for t, label in _merged_marks(marks or []):
         ax.axvline(t, color="crimson", linestyle="--", linewidth=1)
         ax.text(
             t, 0.98, label, color="crimson", fontsize=7, rotation=90, va="top", ha="right",
@@ -55,6 +60,22 @@ def draw_gantt(
     return figure
 
 
+#: Marks closer than this (s) are one instant: their labels would be drawn on one another.
+SAME_INSTANT = 1e-6
+
+
+def _merged_marks(marks: list[tuple[float, str]]) -> list[tuple[float, str]]:
+    """Marks at one instant as one mark whose label joins theirs ("re-plan 1: performance;
+    re-plan 2: goal_change"), in time order."""
+    merged: list[tuple[float, list[str]]] = []
+    for t, label in sorted(marks, key=lambda m: m[0]):
+        if merged and t - merged[-1][0] <= SAME_INSTANT:
+            merged[-1][1].append(label)
+        else:
+            merged.append((t, [label]))
+    return [(t, "; ".join(labels)) for t, labels in merged]
+
+
 def gantt(
     schedule: Schedule,
     path: str | Path,
@@ -62,6 +83,7 @@ def gantt(
     title: str | None = None,
     marks: list[tuple[float, str]] | None = None,
     unattended: dict[str, float] | None = None,
+    called_off: tuple[Entry, ...] = (),
 ) -> Path:
     """Draw `schedule` to a PNG/SVG/PDF file (by extension); returns the path written.
     `unattended` gives the seconds at the end of a task that run on their own."""
@@ -70,7 +92,9 @@ def gantt(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = draw_gantt(schedule, kinds=kinds, title=title, marks=marks, unattended=unattended)
+    fig = draw_gantt(
+        schedule, kinds=kinds, title=title, marks=marks, unattended=unattended, called_off=called_off
+    )
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -112,3 +136,21 @@ def _draw_entry(ax: Any, row: int, e: Entry, colour: str, unattended: float) -> 
         rotation=0 if label_width > 12 else 90,
         clip_on=True,
     )
+
+
+def _draw_called_off(ax: Any, row: int, e: Entry, colour: str) -> None:
+    """A task called off part-way: a hatched, faded bar over the time it ran, labelled so."""
+    if e.travel > 0:
+        ax.barh(
+            row, e.travel, left=e.start - e.travel, height=0.25, color=colour, alpha=0.2, hatch="//",
+            edgecolor="none",
+        )  # fmt: skip
+    width = max(e.end - e.start, 1e-3)
+    ax.barh(
+        row, width, left=e.start, height=0.6, color=colour, alpha=0.35, hatch="\\\\", edgecolor="crimson",
+        linewidth=0.8, linestyle="--",
+    )  # fmt: skip
+    ax.text(
+        e.start + width / 2, row, f"{e.task} (called off)", ha="center", va="center", fontsize=7,
+        rotation=0 if width > 12 else 90, clip_on=True,
+    )  # fmt: skip
