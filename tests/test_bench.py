@@ -507,3 +507,19 @@ def test_a_difference_from_one_trial_has_no_interval():
         _diff(paired([_r(True, 1, 1, 1, 70.0)], [_r(True, 1, 1, 1, 80.0)]))
         == "-10.00 [one trial: no interval]"
     )
+
+
+def test_plots_of_trials_that_all_failed_leak_no_warning(tmp_path):
+    """Every trial failed (TI of none): the TI chart says so instead of a log axis of
+    zeros, which was matplotlib's 'no positive values' UserWarning on the user's console."""
+    import warnings
+
+    from heron.report import plots
+
+    fail = _r(False, 0, 0, 0, 0.0)
+    results = {("salad", m): [fail, fail] for m in ("heron", "llamar")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        written = plots(results, ["salad"], ["heron", "llamar"], tmp_path)
+    assert [p.name for p in written] == ["sr_ti.png"]  # no HERON trial succeeded: no Gantt
+    assert written[0].stat().st_size > 5_000

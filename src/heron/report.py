@@ -273,15 +273,19 @@ def plots(
     fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
     width = 0.8 / max(1, len(methods))
     x = np.arange(len(tasks))
+    any_ti = False
     for i, m in enumerate(methods):
         sr = [summarize(results.get((t, m), []))["SR"] or 0.0 for t in tasks]
         ti = [summarize(results.get((t, m), []))["TI"] or 0.0 for t in tasks]
+        any_ti = any_ti or any(v > 0 for v in ti)
         axes[0].bar(x + i * width, sr, width, label=m)
         axes[1].bar(x + i * width, ti, width, label=m)
-    for ax, name in zip(axes, ("SR", "TI (s, successful trials)"), strict=True):
+    ti_title = "TI (s, successful trials)" if any_ti else "TI: no successful trial"
+    for ax, name in zip(axes, ("SR", ti_title), strict=True):
         ax.set_xticks(x + 0.4 - width / 2, tasks)
         ax.set_title(name)
-    axes[1].set_yscale("log")
+    if any_ti:  # a log axis of only zeros is matplotlib's "no positive values" UserWarning
+        axes[1].set_yscale("log")
     axes[0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     path = out / "sr_ti.png"
