@@ -94,6 +94,21 @@ USAGE = [
         )
         for wa, why in (("Fridge", "it opens"), ("Floor", "it is the floor"), ("Bowl", "it is carried"))
     ],
+    # An empty --work-area is a mistake, never "use the default": the flag is named, and the
+    # kitchen's counter tops listed (FloorPlan1's first, by id).
+    *[
+        Case(
+            f"{cmd}-work-area-{name}",
+            [cmd, "make a salad", "--work-area", wa],
+            f"the work area (--work-area) {wa!r} is empty; give a CounterTop id (scene FloorPlan1 has: "
+            "CounterTop|+00.69|+00.95|-02.48, CounterTop|-00.08|+01.15|00.00",
+        )
+        for cmd in ("plan", "export")
+        for name, wa in (("empty", ""), ("blank", "  \t"))
+    ],
+    Case("work-area-unknown", ["plan", "make a salad", "--work-area", "Bogus"],
+         "'Bogus': unknown object 'Bogus' in scene FloorPlan1; give a CounterTop id (scene FloorPlan1 has: "
+         "CounterTop|+00.69"),
     Case("plan-long-goal", ["plan", "make a salad " * 100], "longer than"),
     *[
         Case(f"time-limit-{v}", ["solve", "p.json", "--time-limit", v], "--time-limit", {"p.json": PROBLEM})

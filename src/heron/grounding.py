@@ -47,9 +47,15 @@ def work_area_object(scene: Scene, work_area: str | None) -> SceneObject:
     A receptacle one opens (a Fridge), carries (a Bowl) or switches on (a Microwave) is not
     a place to gather and cut at, nor is the Floor: each is refused with the scene's options.
     """
-    if not work_area:
+    if work_area is None:
         return default_work_area(scene)
-    obj = scene.get(work_area)
+    if not work_area.strip():  # an empty --work-area is a mistake, not "use the default"
+        raise SceneError(f"the work area (--work-area) {work_area!r} is empty; {_surfaces(scene)}")
+    try:
+        obj = scene.get(work_area)
+    except SceneError as exc:
+        known = str(exc).split("; scene has")[0]
+        raise SceneError(f"work area {work_area!r}: {known}; {_surfaces(scene)}") from None
     why = (
         "it is not a receptacle" if not obj.receptacle
         else "it opens" if obj.openable
@@ -59,13 +65,20 @@ def work_area_object(scene: Scene, work_area: str | None) -> SceneObject:
         else None
     )
     if why is not None:
-        surfaces = sorted(o.id for o in scene.objects if o.type == WORK_AREA_TYPE)
         raise SceneError(
             f"work area {work_area!r} ({obj.type}) is not a surface to gather things on: {why}; "
-            f"give a {WORK_AREA_TYPE} id (scene {scene.name} has: {', '.join(surfaces[:6]) or 'none'}"
-            f"{', …' if len(surfaces) > 6 else ''}) or leave it out for the one nearest the middle"
+            f"{_surfaces(scene)}"
         )
     return obj
+
+
+def _surfaces(scene: Scene) -> str:
+    """The advice for a bad work area: the scene's counter tops, or the default."""
+    surfaces = sorted(o.id for o in scene.objects if o.type == WORK_AREA_TYPE)
+    return (
+        f"give a {WORK_AREA_TYPE} id (scene {scene.name} has: {', '.join(surfaces[:6]) or 'none'}"
+        f"{', …' if len(surfaces) > 6 else ''}) or leave --work-area out for the one nearest the middle"
+    )
 
 
 def _enclosed(scene: Scene, obj: SceneObject) -> bool:
