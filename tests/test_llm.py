@@ -1,6 +1,9 @@
 """The LLM path against a local fake server that replays recorded and bad answers."""
 
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 from hypothesis import given, settings
@@ -129,6 +132,25 @@ def test_twice_bad_falls_back_to_recipes_or_fails_clearly(llm_env, fp1):
         with pytest.raises(DecompositionError) as err:
             LLMDecomposer(model="m").decompose("make sushi", fp1)
     assert "Oven" in str(err.value) and "no recipe" in str(err.value)
+
+
+def test_the_fallback_notes_are_printed_once(llm_env):
+    # Run as a process: under pytest a log handler would swallow the stray log line that
+    # doubled each note (Python prints an unhandled warning on stderr by itself).
+    oven = bad(tasks=[*PAPER_GRAPH["tasks"], "open_Oven"])
+    with FakeLLM([{"content": oven}, {"content": oven}] + [{"status": 500}] * 4) as server:
+        llm_env(server)
+        run = subprocess.run(
+            [sys.executable, "-m", "heron.cli", "plan", "make a salad", "--llm", "m"],
+            capture_output=True, text=True, timeout=120, env=os.environ,
+        )
+    assert run.returncode == 0, run.stderr
+    lines = run.stderr.splitlines()
+    assert lines == [
+        "note: LLM decomposition unusable (sub-task 'open_Oven': unknown object 'Oven' in scene FloorPlan1); "
+        "using the embedded recipe instead",
+        "note: LLM estimate unusable (the LLM server answered HTTP 500: fail); physics estimates used",
+    ]
 
 
 @pytest.mark.parametrize(

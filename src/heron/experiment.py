@@ -18,6 +18,7 @@ that same store (read-only, so test trials stay independent and parallel).
 from __future__ import annotations
 
 import json
+import logging
 import os
 import re
 import sqlite3
@@ -35,6 +36,8 @@ from heron.errors import HeronError
 from heron.learning import CalibrationStore, Gaussian
 from heron.scene import Scene
 from heron.tasks import TaskGraph
+
+log = logging.getLogger(__name__)
 
 #: The paper's uncertainty modes (the default grid); heron.human.MODES lists every mode.
 MODES = ("none", "pause", "goal_change")
@@ -163,7 +166,11 @@ def _graph(task: str, scene: str, llm: str, cache_path: str | None) -> tuple[Tas
     sc = trial_scene(task, scene)
     cache = SqliteCache(cache_path) if cache_path else None
     client = LLMClient(model=llm, cache=cache)
-    return LLMDecomposer(model=llm, client=client).decompose(benchmark_task(task)["goal"], sc), sc
+    decomposer = LLMDecomposer(model=llm, client=client)
+    graph = decomposer.decompose(benchmark_task(task)["goal"], sc)
+    for note in decomposer.notes:  # the decomposer only records its notes: said here, once
+        log.warning("%s on %s: %s", task, scene, note)
+    return graph, sc
 
 
 @cache

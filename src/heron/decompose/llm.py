@@ -12,7 +12,6 @@ otherwise the error says what went wrong.
 from __future__ import annotations
 
 import json
-import logging
 from dataclasses import dataclass, field
 from importlib import resources
 from string import Template
@@ -23,8 +22,6 @@ from heron.limits import env_name, limit
 from heron.llm import ChatClient, LLMClient, ask_with_repair
 from heron.scene import Scene
 from heron.tasks import ALLOWED_FORMS, Condition, GoalSpec, SubTask, TaskGraph
-
-log = logging.getLogger(__name__)
 
 SCHEMA = {
     "type": "object",
@@ -191,6 +188,6 @@ class LLMDecomposer:
                 f"the LLM ({self.model}) gave no usable task graph for {utterance!r}: {why}; and HERON "
                 "has no recipe for it. Try another model, or add a recipe in heron/data/recipes/"
             ) from None
+        # Said once, by whoever shows the notes (the CLI prints them; bench logs them).
         self.notes.append(f"LLM decomposition unusable ({why}); using the embedded recipe instead")
-        log.warning(self.notes[-1])
         return RecipeDecomposer().decompose(utterance, scene, current=current)

@@ -11,7 +11,6 @@ tasks always comes from the navigation model.
 
 from __future__ import annotations
 
-import logging
 from dataclasses import dataclass, field
 
 from heron.agents import Team
@@ -21,8 +20,6 @@ from heron.estimate.physics import PhysicsEstimator, capability_rule
 from heron.llm import ChatClient, LLMClient, ask_with_repair
 from heron.scene import Scene
 from heron.tasks import TaskGraph
-
-log = logging.getLogger(__name__)
 
 SCHEMA = {
     "type": "object",
@@ -152,5 +149,4 @@ class LLMEstimator:
         if answer is not None:
             return answer
         self.notes.append(f"LLM estimate unusable ({'; '.join(problems)}); physics estimates used")
-        log.warning(self.notes[-1])
         return None
