@@ -970,12 +970,23 @@ class Session:
         return set(self.done) | {e.task for e in self.running.values()} | set(self.processes)
 
     def install(self, trigger: str, schedule: Schedule) -> None:
-        """Make `schedule` (solved for `plan_request()`) the plan and log the re-plan."""
+        """Make `schedule` (solved for `plan_request()`) the plan and log the re-plan.
+
+        Re-plans at one instant are one re-plan (two events at the same time, e.g. a late
+        finish and the overrun report of another task): the later replaces the earlier,
+        keeps its count, and its trigger is the combined one ('performance+goal_change'),
+        as the console's queued re-plans are; its churn is against the plan before that
+        instant. The log keeps both `replan` records; the later, of the same count, stands.
+        """
         if not schedule.has_solution:
             open_tasks = (t.id for t in self.current_problem().open_tasks())
             if nobody := nobody_can(self.estimate, open_tasks):
                 schedule = schedule.replace(reason=nobody)
             self.failures.append(f"re-plan at {self.now:.2f}s ({trigger}) failed: {schedule.reason}")
+        same_instant = len(self.replans) > 1 and self.replans[-1].time == self.now
+        if same_instant:
+            earlier = self.replans.pop()
+            trigger = "+".join(dict.fromkeys([*earlier.trigger.split("+"), *trigger.split("+")]))
         # against the last solved plan (not its live re-timing, which depends on when it was read)
         previous = self.replans[-1].schedule if self.replans else None
         people, started = self._people_started()
