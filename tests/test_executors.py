@@ -343,3 +343,48 @@ def test_a_goal_change_acted_out_on_the_fake_ends_with_the_new_goal_there():
     assert "Apple not in Bowl" in goal and trial.results()["success"]
     assert all(h["success"] for h in thor.controller.history)
     assert goal_unmet(thor.controller.last_event.metadata["objects"], goal, {}) == []
+
+
+def test_the_ai2thor_executor_keeps_the_stove_on_for_the_cooking_as_the_export_does():
+    """Chicken with grilled vegetables on FloorPlan1 with stand-ins, both agents on the fake:
+    Heat_Pot_by_StoveBurner is 2 s at the knob, then 900 s of boiling on its own
+    (cooking_times.yaml), while the vegetables are fetched, sliced and put in the pan. Its
+    knob goes on in the task and off at its end, after the boiling, with the work done
+    meanwhile between (it used to be switched off at once)."""
+    from heron.executors import end_blocking
+    from heron.grounding import ground_graph
+
+    scene = resolve_scene("FloorPlan1+standins", goal="make chicken with grilled vegetables")
+    graph = decompose("make chicken with grilled vegetables", scene)
+    thor = _thor_on(scene)
+    trial = simulate(graph, scene, seed=1, config=FAST, executor=thor, executor_agents="all")
+    assert trial.results()["success"], trial.results()["failures"]
+    heat = trial.session.done["Heat_Pot_by_StoveBurner"]
+    assert trial.session.problem.task(heat.task).unattended == pytest.approx(900.0)
+    meanwhile = sorted(e.task for e in trial.session.done.values() if heat.start < e.start < heat.end)
+    assert "slice_Potato" in meanwhile and "put_Potato_in_Pan" in meanwhile
+    history = thor.controller.history
+    knob = next(h["objectId"] for h in history if h["action"] == "ToggleObjectOn")
+    acts = [(h["action"], h.get("objectId", "")) for h in history]
+    on, off = acts.index(("ToggleObjectOn", knob)), acts.index(("ToggleObjectOff", knob))
+    slicing = next(i for i, (a, oid) in enumerate(acts) if a == "SliceObject" and "Potato" in oid)
+    assert on < slicing < off  # on while the potato is sliced (900 s of boiling), off after
+    switched = {oid for a, oid in acts if a == "ToggleObjectOn"}
+    assert not any(thor.controller.objects[oid]["isToggled"] for oid in switched) and thor.kept_on == {}
+    # One call by itself: on after the task's actions, off only when the task is over.
+    fresh, g = _thor_on(scene), ground_graph(graph, scene)
+    for step in ("pickup_Pot", "put_Chicken_in_Pot", "put_Pot_on_StoveBurner"):
+        if step == "put_Chicken_in_Pot":
+            assert run_blocking(fresh, "human", graph.get("pickup_Chicken"), g["pickup_Chicken"], 5.0).ok
+        assert run_blocking(fresh, "human", graph.get(step), g[step], 5.0).ok
+    task = graph.get("Heat_Pot_by_StoveBurner")
+    assert run_blocking(fresh, "human", task, g[task.id], 902.0).ok
+    assert fresh.controller.objects[knob]["isToggled"] and list(fresh.kept_on) == [task.id]
+    end_blocking(fresh, "human", task)
+    assert not fresh.controller.objects[knob]["isToggled"] and fresh.kept_on == {}
+
+
+def _thor_on(scene):
+    from heron.executors.ai2thor import AI2ThorExecutor
+
+    return AI2ThorExecutor(scene=scene, backend="fake", speed=math.inf)

@@ -32,7 +32,7 @@ from heron.errors import HeronError, SimulationError
 from heron.estimate import ESTIMATORS, Estimator
 from heron.estimate.physics import PhysicsEstimator
 from heron.estimate.reference import reference_seconds
-from heron.executors import ExecutionResult, RobotExecutor, run_blocking
+from heron.executors import ExecutionResult, RobotExecutor, end_blocking, run_blocking
 from heron.grounding import ground_graph
 from heron.human import HUMAN_MODELS, HumanBehaviour, HumanParams, Mode, TaskDraw, goal_change_utterance
 from heron.learning import DurationLearner, Gaussian, HierarchicalLearner, NullLearner
@@ -437,12 +437,19 @@ class AgentProcess:
             env.process(self._process(task, unattended))
         else:
             s.finish(agent, env.now, paused=draw.pause_duration)
+            self._ended(task)
         self._after(draw)
+
+    def _ended(self, task: str) -> None:
+        """The task is over: the executor that carried it out stops what it kept going (a stove)."""
+        if self.run.executor is not None and (self.kind == "robot" or self.run.executor_agents == "all"):
+            end_blocking(self.run.executor, self.agent, self.run.session.graph.get(task))
 
     def _process(self, task: str, seconds: float) -> Generator[simpy.Event, Any, None]:
         """An unattended process (a pot boiling) runs its course and ends the task."""
         yield self.run.env.timeout(seconds)
         self.run.session.finish_process(task, self.run.env.now)
+        self._ended(task)
         self.run.notify()
 
     def _work(self, draw: TaskDraw) -> Generator[simpy.Event, Any, None]:

@@ -52,7 +52,12 @@ class RobotExecutor(Protocol):
     """What a robot bridge implements: do `task` as `agent`, return when done or failed.
 
     The console cancels the coroutine (`asyncio.CancelledError` inside it) when a goal
-    change calls the task off: a bridge should stop the robot then and re-raise."""
+    change calls the task off: a bridge should stop the robot then and re-raise.
+
+    A bridge may also define `async task_ended(agent, task) -> None`: the drivers call it
+    when the task is over, its unattended process included (the pot has boiled), so what
+    the bridge keeps going for the task stops then (`AI2ThorExecutor` switches the stove
+    off, as the export does); it raises `ExecutorError` if it cannot."""
 
     async def execute(
         self, agent: str, task: SubTask, locations: Grounding, seconds: float
@@ -69,6 +74,13 @@ def run_blocking(
             f"{type(executor).__name__}.execute returned {type(result).__name__}, not an ExecutionResult"
         )
     return result
+
+
+def end_blocking(executor: RobotExecutor, agent: str, task: SubTask) -> None:
+    """Synchronous adapter: tell the executor `task` is over (`task_ended`, if it has one)."""
+    ended = getattr(executor, "task_ended", None)
+    if ended is not None:
+        asyncio.run(ended(agent, task))
 
 
 EXECUTORS: Registry[RobotExecutor] = Registry(

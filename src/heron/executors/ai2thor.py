@@ -5,7 +5,9 @@ Each task becomes `TeleportFull` next to the object and the interaction primitiv
 own object metadata at that moment: after `SliceObject` the grounded `Tomato|…` is
 gone and its first `TomatoSliced` piece is used; a bowl is wherever AI2-THOR has it.
 The first action AI2-THOR refuses ends the task as failed with its `errorMessage`,
-which the Session treats like any failed step. `ai2thor` is imported only when no
+which the Session treats like any failed step. A heating task switches its appliance
+on and leaves it on for its process: it is switched off when the driver says the task
+is over (`task_ended`), as the export switches it off at the task's end. `ai2thor` is imported only when no
 controller is passed (`pip install 'heron-hrc[ai2thor]'`); tests pass the fake.
 """
 
@@ -17,6 +19,7 @@ import threading
 from collections.abc import Sequence
 from typing import Any
 
+from heron.errors import ExecutorError
 from heron.executors import ExecutionResult
 from heron.executors.thor_actions import (
     APPLIANCES,
@@ -69,6 +72,8 @@ class AI2ThorExecutor:
             controller = open_controller({"controller": options}, backend=backend)
         self.controller = controller
         self._lock = threading.Lock()
+        #: Appliances left on for a heating task, by task id: (agent index, the switch).
+        self.kept_on: dict[str, tuple[int, str]] = {}
 
     async def execute(
         self, agent: str, task: SubTask, locations: Grounding, seconds: float
@@ -96,6 +101,8 @@ class AI2ThorExecutor:
             dest = self.ids(g.end if task.verb == "pickup" else (g.target or g.end))
             switch = self._switch(task, obj, g, objects)
             steps = intents(task, obj, dest, switch, lambda oid: self._where(oid))
+            if task.verb in ("heat", "boil") and switch is not None:
+                steps.pop()  # the ToggleObjectOff: at the task's end (`task_ended`), after its process
             for n, step in enumerate(steps):
                 payload = self._payload(step, index)
                 meta = self.controller.step(payload).metadata
@@ -103,7 +110,27 @@ class AI2ThorExecutor:
                     error = meta.get("errorMessage") or "no error message"
                     reason = f"AI2-THOR {payload['action']} failed: {error}"
                     return n / len(steps), ExecutionResult.failed(0.0, reason)
+            if task.verb in ("heat", "boil") and switch is not None:
+                self.kept_on[task.id] = (index, switch)
         return 1.0, ExecutionResult.completed(seconds)
+
+    async def task_ended(self, agent: str, task: SubTask) -> None:  # noqa: ARG002 (the hook's signature)
+        """The task is over (its process too): switch off the appliance it left on, if any."""
+        await asyncio.to_thread(self._switch_off, task)
+
+    def _switch_off(self, task: SubTask) -> None:
+        with self._lock:
+            kept = self.kept_on.pop(task.id, None)
+            if kept is None:
+                return
+            index, switch = kept
+            x, z = self._where(switch)
+            for step in (Goto(switch, x, z), Act("ToggleObjectOff", switch)):
+                payload = self._payload(step, index)
+                meta = self.controller.step(payload).metadata
+                if not meta.get("lastActionSuccess", False):
+                    error = meta.get("errorMessage") or "no error message"
+                    raise ExecutorError(f"{task.id}: AI2-THOR {payload['action']} failed: {error}")
 
     def _objects(self) -> dict[str, dict]:
         return {o["objectId"]: o for o in self.controller.last_event.metadata["objects"]}

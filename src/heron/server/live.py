@@ -702,6 +702,7 @@ class LiveSession:
             done = Done(t=max(end, s.now), agent=s.processes[task].agent, task=task)
             s.apply(done)
             out.append(done)
+            self._task_over(done.agent, task)
         return out
 
     async def _persist(self, event: InputEvent) -> None:
@@ -801,6 +802,15 @@ class LiveSession:
             event = parse_input(data)
             await self._persist(event)
             self._feed(event)
+        if result.ok and unattended <= 0:
+            self._task_over(robot, ex.task)
+
+    def _task_over(self, agent: str, task: str) -> None:
+        """A task the executor carried out is over (its process too): let it stop what it
+        kept going for it (`RobotExecutor.task_ended`: AI2-THOR's stove is switched off)."""
+        ended = getattr(self.executor, "task_ended", None)
+        if ended is not None and self.session.kind(agent) == "robot" and task in self.session.graph.ids():
+            self._spawn(ended(agent, self.session.graph.get(task)))
 
     async def _execute(self, robot: str, task: str, seconds: float) -> ExecutionResult:
         """Hand the task to the executor; an exception it raises is a failure with its message."""
