@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from itertools import pairwise
 from pathlib import Path
 
 from heron.agents import Team, default_team, load_team
@@ -218,6 +219,10 @@ def plan(
     for type_name, count in graph.goal.quantities if graph.goal else ():
         what = "of each dish" if type_name in recipes() else "object per type"
         notes.append(f"you asked for {count} of {type_name}; HERON plans one (one {what})")
+    parts = [name for name, _ in graph.goal.order] if graph.goal else []
+    if parts:
+        waits = (f"every step of the {b} waits for the last steps of the {a}" for a, b in pairwise(parts))
+        notes.append("in the order you said: " + "; ".join(waits))
     estimator = None
     if llm:
         from heron.estimate.llm import LLMEstimator

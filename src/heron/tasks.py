@@ -202,7 +202,10 @@ class GoalSpec(Frozen):
     `dishes` are the recipes asked for, `items` their chosen ingredients, `commands` the
     conditions that direct commands asked for ("put the apple in the fridge"), kept
     when the goal is changed; `quantities` the counts people said ("two apples"): the
-    world tracks one object per type, so they are reported, not multiplied.
+    world tracks one object per type, so they are reported, not multiplied. `order`: the
+    parts in the order the person said them ("a salad, then a coffee"), each a name and
+    its conditions; every step of a later part waits for the earlier part's last steps
+    (`heron.decompose.planner.in_order`). Empty when no order was said ("and").
     """
 
     dish: str
@@ -213,6 +216,7 @@ class GoalSpec(Frozen):
     dishes: tuple[str, ...] = ()
     commands: tuple[Condition, ...] = ()
     quantities: tuple[tuple[str, int], ...] = ()
+    order: tuple[tuple[str, tuple[Condition, ...]], ...] = ()
 
     def words(self) -> str:
         """The goal in one line for people ("make salad and coffee with lettuce, tomato,

@@ -11,6 +11,9 @@ filler: [a, an, the, please, pls, some, me, i, id, im, would, like, love, want, 
 dish_verbs: [make, prepare, cook, bake, fix, whip up, put together, have, get, serve, give, eat]
 # Clause joiners: a new part of the goal.
 joiners: [and, then, after that, afterwards, also, plus, but, and also, next, finally, first, ",", ";", and then, as well as]
+# Joiners that say an order: the part after one is done after the parts before it (its
+# every step waits for their last steps); the others ("and", ",") leave the order free.
+ordered_joiners: [then, and then, after that, afterwards, next, finally]
 # In a change of goal, a dish named with one of these words (or after a leading "and") is
 # added to the dishes already wanted ("also make coffee", "a coffee too"); a dish named
 # without them replaces them ("make coffee", "make coffee instead").

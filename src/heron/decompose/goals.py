@@ -6,7 +6,8 @@ command verbs, add/remove/swap words, numbers, filler). A dish asks for its reci
 conditions; "with/add/extra X" and "without/no/skip/hold the/leave out/minus/except X"
 change its ingredients, "X instead of Y" and "replace Y with X" swap them, "only"
 keeps just the ones named; a command verb asks for its own conditions ("put the apple
-in the fridge" -> `Apple in Fridge`); "and", "then" and commas join parts. Nothing is
+in the fridge" -> `Apple in Fridge`); "and", "then" and commas join parts, and "then",
+"after that", "afterwards" say their order (`GoalSpec.order`). Nothing is
 skipped: a word that is none of these, or an object no part of the goal uses, stops
 the parse with the words not understood and the closest known ones.
 """
@@ -206,6 +207,9 @@ class _Reader:
     at: int = 0  # the word being read
     mod_at: int | None = None  # the add/remove/instead/replace word the current change began with
     last_obj_at: int = 0
+    #: Which part of the said order each dish order and command is in (by id; "then" starts the next).
+    stage: int = 0
+    stage_of: dict[int, int] = field(default_factory=dict)
 
     def next_kinds(self, i: int) -> list[set[str]]:
         return [{k for k, _ in w.readings} for w in self.words[i + 1 :] if not _only_filler(w)]
@@ -279,6 +283,9 @@ class _Reader:
 
     def _on_joiners(self, value: Any, w: Word) -> None:
         self.pending = None if self.pending == "instead" else self.pending
+        ordered = w.text in data_table("goal_language.yaml")["ordered_joiners"]
+        if ordered and (self.dishes or self.commands) and self.stage in self.stage_of.values():
+            self.stage += 1  # "a salad, then a coffee": what follows comes after
 
     def _on_dish(self, value: str, w: Word) -> None:
         if self.mode == "remove":
@@ -298,12 +305,14 @@ class _Reader:
             self._said(self.last_obj, "in", self.last_obj_at)
             self.changes.include.remove(self.last_obj)
         self.dishes.append(order)
+        self.stage_of[id(order)] = self.stage
         self.frame, self.mode, self.pending, self.last_obj = order, None, None, None
         self.mod_at = None
 
     def _on_cmd(self, value: str, w: Word) -> None:
         self.frame = Command(verb=value)
         self.commands.append(self.frame)
+        self.stage_of[id(self.frame)] = self.stage
         self.mode, self.pending, self.last_obj, self.mod_at = None, None, None, None
 
     def _on_add(self, value: Any, w: Word) -> None:
@@ -436,6 +445,7 @@ class _Reader:
         if frame.place is not None:  # "... in the fridge and the tomato in the bowl"
             frame = Command(verb=frame.verb)
             self.commands.append(frame)
+            self.stage_of[id(frame)] = self.stage
             self.frame = frame
         frame.objects.append(value)
         if portion:
@@ -643,6 +653,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
     conditions = [c for conds, _ in per_dish for c in conds] + commands
     items = [i for _, chosen in per_dish for i in chosen]
     excluded = [i for order in orders for i in order.exclude]
+    order = _said_order(reader, orders, per_dish)  # the parts this utterance names, as said
     if current is not None and not reader.dishes:
         conditions = [*[c for c in current.commands if c not in conditions], *conditions]
     if current is not None and reader.dishes and _adds_to_goal(reader.words):
@@ -662,4 +673,28 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         dishes=tuple(o.name for o in orders),
         commands=tuple(dict.fromkeys(commands)),
         quantities=tuple(sorted(reader.quantities.items())),
+        order=order,
+    )
+
+
+def _said_order(
+    reader: _Reader, orders: list[DishOrder], per_dish: list[tuple[list[Condition], list[str]]]
+) -> tuple[tuple[str, tuple[Condition, ...]], ...]:
+    """The parts in the order said ("a salad, then a coffee"): (name, conditions) per part,
+    parts joined by "and" together; empty when no order was said. A dish kept from the
+    goal before (a goal change) is in no part: its order stays free."""
+    parts: dict[int, tuple[list[str], list[Condition]]] = {}
+    for o, (conds, _) in zip(orders, per_dish, strict=True):
+        names, kept = parts.setdefault(reader.stage_of.get(id(o), 0), ([], []))
+        names.append(o.name)
+        kept += conds
+    for cmd in reader.commands:
+        conds = command_conditions(cmd)
+        names, kept = parts.setdefault(reader.stage_of.get(id(cmd), 0), ([], []))
+        names.append(" and ".join(map(str, conds)))
+        kept += conds
+    if len(parts) < 2:
+        return ()
+    return tuple(
+        (" and ".join(names), tuple(dict.fromkeys(conds))) for _, (names, conds) in sorted(parts.items())
     )

@@ -135,6 +135,23 @@ def _execution_problem(graph: TaskGraph, scene: Scene) -> str | None:
     return None
 
 
+def _said_order(graph: TaskGraph, utterance: str, scene: Scene, current: GoalSpec | None) -> TaskGraph:
+    """The LLM's graph with the order the person said ("a salad, then a coffee"), as the
+    embedded decomposer orders its own: read by the goal language when it can read the
+    utterance (`planner.in_order`); otherwise the model's own order stands."""
+    from heron.decompose.planner import in_order
+    from heron.world import World
+
+    try:
+        said = parse_goal(utterance, current)
+    except DecompositionError:
+        return graph
+    if not said.order or graph.goal is None:
+        return graph
+    goal = graph.goal.replace(order=said.order)
+    return in_order(graph, goal, World.initial(scene)).replace(goal=goal)
+
+
 def goal_from_graph(utterance: str, graph: TaskGraph) -> GoalSpec:
     """Final-state conditions implied by an LLM graph's last steps."""
     conditions: list[Condition] = []
@@ -173,8 +190,10 @@ class LLMDecomposer:
             if first:
                 self.notes.append(f"LLM decomposition repaired after: {'; '.join(first)}")
             if graph.goal is not None:  # the model gave conditions
-                return graph.replace(goal=graph.goal.replace(dish=utterance, utterance=utterance))
-            return graph.replace(goal=goal_from_graph(utterance, graph))
+                graph = graph.replace(goal=graph.goal.replace(dish=utterance, utterance=utterance))
+            else:
+                graph = graph.replace(goal=goal_from_graph(utterance, graph))
+            return _said_order(graph, utterance, scene, current)
         return self._fallback(utterance, scene, current, problems)
 
     def _fallback(

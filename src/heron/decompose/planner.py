@@ -21,6 +21,7 @@ import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import cache
+from itertools import pairwise
 from typing import Any
 
 from heron.data_tables import data_table
@@ -700,7 +701,62 @@ def plan_goal(
             f"nothing to do for {goal.utterance!r}: {', '.join(map(str, goal.conditions))} already holds"
         )
     verify(graph, state, conditions)
+    graph = in_order(graph, goal, state)
     return graph.replace(goal=goal.replace(conditions=conditions))
+
+
+def in_order(graph: TaskGraph, goal: GoalSpec, world: World) -> TaskGraph:
+    """`graph` with the order the person said (`goal.order`, "a salad, then a coffee"):
+    every step of a later part waits for the earlier part's last steps.
+
+    A part's steps are the steps that make its conditions (and what `leave_as_found`
+    adds for them) hold, with all their predecessors, less the earlier parts' steps (a
+    knife both use is fetched for the first). The last steps of a part are those no other
+    step of it waits for. A later part's steps are never predecessors of an earlier
+    part's, so the added edges make no cycle, and the graph still runs (it only has
+    fewer orders). The same for the embedded planner's graph and an LLM's."""
+    if len(goal.order) < 2:
+        return graph
+    import networkx as nx
+
+    g = graph.digraph()
+    wanted = [(*conds, *leave_as_found(conds, world)) for _, conds in goal.order]
+    making = _makers(graph, world, {c for part in wanted for c in part})
+    taken: set[str] = set()
+    parts: list[set[str]] = []
+    for part in wanted:
+        ends = {making[c] for c in part if c in making}
+        steps = set().union(*({t, *nx.ancestors(g, t)} for t in ends)) - taken if ends else set()
+        taken |= steps
+        parts.append(steps)
+    deps = list(graph.deps)
+    for before, after in pairwise(parts):
+        last = [t for t in graph.ids() if t in before and not any(s in before for s in g.successors(t))]
+        first = [t for t in graph.ids() if t in after and not any(p in after for p in g.predecessors(t))]
+        deps += [(a, b) for a in last for b in first]
+    ordered = graph.replace(deps=tuple(dict.fromkeys(deps))).reduced()
+    verify(ordered, world, [c for _, conds in goal.order for c in conds])
+    return ordered
+
+
+def _makers(graph: TaskGraph, world: World, conditions: set[Condition]) -> dict[Condition, str]:
+    """For each of `conditions` the graph's run makes hold at its end, the step that last made it hold."""
+    import networkx as nx
+
+    w = world.copy()
+    g = graph.digraph()
+    making: dict[Condition, str] = {}
+    for tid in nx.lexicographical_topological_sort(g, key=graph.ids().index):
+        before = {c for c in conditions if w.holds(c)}
+        task = graph.get(tid)
+        w.check(task)
+        w.finish(task)
+        for c in conditions:
+            if c not in before and w.holds(c):
+                making[c] = tid
+            elif c in before and not w.holds(c):
+                making.pop(c, None)
+    return making
 
 
 def goal_conditions(goal: GoalSpec, world: World) -> tuple[Condition, ...]:
