@@ -122,11 +122,11 @@ def test_every_trial_ends_valid_and_meets_the_final_goal(task, mode):
                     assert s.done[a].end <= ex.start + 1e-9
         assert r["goal_met"] and r["success"], (seed, r["unmet_conditions"])
         if mode == "goal_change":
-            assert any(rp.trigger == "goal_change" for rp in s.replans)
+            assert any("goal_change" in rp.trigger.split("+") for rp in s.replans)  # one re-plan an instant
             if task == "salad":
                 assert s.world.where.get("Apple") != "Bowl"
                 assert not any(t.startswith("put_Apple") for t in s.graph.ids())
-        triggered += any(rp.trigger == mode for rp in s.replans)
+        triggered += any(mode in rp.trigger.split("+") for rp in s.replans)
     assert mode == "none" or triggered >= 2, f"only {triggered} of {len(seeds)} trials saw a {mode}"
 
 

@@ -50,12 +50,11 @@ def test_declined_task_goes_to_the_robot_and_never_comes_back(salad):
     declined = {t for a, t in s.results()["declined"] if a == "human"}
     assert declined and all(t.startswith("pickup_") for t in declined)
     gone: set[str] = set()
-    plans = iter(s.replans)
     for event in s.events:  # no plan made after a decline (in event order) gives the task back
         if isinstance(event, Declined):
             gone.add(event.task)
-        elif isinstance(event, Replanned):
-            rp = next(plans)
+        elif isinstance(event, Replanned):  # (a second record at one instant: the plan that stands)
+            rp = s.replans[event.count]
             assert not ({e.task for e in rp.schedule.entries if e.agent == "human"} & gone)
     for task in declined:
         assert s.done[task].agent == "robot"
