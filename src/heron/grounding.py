@@ -81,6 +81,14 @@ def _surfaces(scene: Scene) -> str:
     )
 
 
+def _initially_open(scene: Scene) -> set[str]:
+    from heron.data_tables import data_table
+    from heron.standins import base_scene_name
+
+    states = data_table("scene_states.json")["scenes"].get(base_scene_name(scene.name), {})
+    return set(states.get("initially_open", []))
+
+
 def _enclosed(scene: Scene, obj: SceneObject) -> bool:
     return any(scene.get(p).openable for p in obj.parent_receptacles if _known(scene, p))
 
@@ -116,9 +124,20 @@ def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -
     for type_name in sorted({name for t in graph.tasks for name in t.objects()}):
         bound[type_name] = choose_instance(scene, type_name, wa)
     # A container that is opened holds what the graph fetches from it (the drawer with the knife).
-    for type_name in {t.obj for t in graph.tasks if t.verb in ("open", "close")}:
+    for type_name in sorted({t.obj for t in graph.tasks if t.verb in ("open", "close")}):
         holders = {p for f in fetched for p in bound[f].parent_receptacles}
         inside = [o for o in scene.of_type(type_name) if o.id in holders]
+        shut = [o for o in inside if o.id not in _initially_open(scene)]
+        if len(shut) > 1:
+            # The world keeps one open/closed state per type: one open step would leave the
+            # other container shut (FloorPlan29's pot and bowl in two cabinets). Say so.
+            ids = {o.id for o in shut}
+            held = sorted(f for f in fetched if ids & set(bound[f].parent_receptacles))
+            raise SceneError(
+                f"the {' and the '.join(held)} are in {len(shut)} different closed {type_name}s "
+                f"({', '.join(sorted(ids))}) in scene {scene.name}; HERON keeps one state per "
+                f"{type_name} (one object per type) and would open only one: choose another kitchen"
+            )
         if inside:
             bound[type_name] = min(inside, key=lambda o: (near_wa(o), o.id))
     # Different things put on the same kind of fixture get different instances (two burners).

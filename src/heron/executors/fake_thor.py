@@ -109,9 +109,11 @@ class FakeController:
 
         def holds(p: str, o: Any) -> bool:
             """The scene data also lists contents as parents (a Cabinet "in" its Mug): a container
-            must be a receptacle, and nothing fixed is inside something pickupable."""
+            must be a receptacle, and only what can be picked up is inside something (world.py's
+            rule: FloorPlan19's data lists its Fridge inside a Cabinet, from overlapping boxes;
+            AI2-THOR sees a fridge whatever its metadata says)."""
             q = by_id.get(p)
-            return q is not None and p != o.id and q.receptacle and not (q.pickupable and not o.pickupable)
+            return q is not None and p != o.id and q.receptacle and o.pickupable
 
         objects: dict[str, dict[str, Any]] = {}
         for o in data.objects:
