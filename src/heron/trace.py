@@ -128,7 +128,7 @@ def _one_interrupt(session: Session, at: str, cause: Event, trigger: str) -> lis
             f"{at} Event: 'execution_failed ({cause.agent})' on Task: '{cause.task}'",
             f">>> INTERRUPT: {cause.reason}",
         ]
-    return [f"{at} Event: {cause.type!r}"]
+    return [f"{at} Event: {trigger!r}"]
 
 
 def _previous_input(session: Session, event: Event) -> Event | None:

@@ -735,7 +735,7 @@ def in_order(graph: TaskGraph, goal: GoalSpec, world: World) -> TaskGraph:
         first = [t for t in graph.ids() if t in after and not any(p in after for p in g.predecessors(t))]
         deps += [(a, b) for a in last for b in first]
     ordered = graph.replace(deps=tuple(dict.fromkeys(deps))).reduced()
-    verify(ordered, world, [c for _, conds in goal.order for c in conds])
+    verify(ordered, world, [c for part in wanted for c in part if c in making])  # still reached
     return ordered
 
 

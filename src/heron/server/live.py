@@ -54,7 +54,7 @@ from heron.server.snapshots import restore, snapshot_bytes, snapshot_interval
 from heron.server.store import EventStore
 from heron.server.workers import Solvers, Timed
 from heron.session import CALLED_OFF_WHY, GoalChange, Session, SessionConfig
-from heron.tasks import TaskGraph
+from heron.tasks import SubTask, TaskGraph
 
 log = logging.getLogger(__name__)
 MAX_UTTERANCE = 300
@@ -731,6 +731,7 @@ class LiveSession:
         run = self._executing.get(agent)
         if run is not None:
             run.cancel()
+            self._task_over(agent, task)  # what the executor kept going for it stops too
         line = f"you can stop {task}" if agent == self.human() else f"the {agent} stopped {task}"
         count = len(self.session.replans) - 1
         lines = [f"{line}: {CALLED_OFF_WHY}"]
@@ -809,8 +810,9 @@ class LiveSession:
         """A task the executor carried out is over (its process too): let it stop what it
         kept going for it (`RobotExecutor.task_ended`: AI2-THOR's stove is switched off)."""
         ended = getattr(self.executor, "task_ended", None)
-        if ended is not None and self.session.kind(agent) == "robot" and task in self.session.graph.ids():
-            self._spawn(ended(agent, self.session.graph.get(task)))
+        if ended is not None and self.session.kind(agent) == "robot":
+            graph = self.session.graph  # a task called off may be in the new goal's graph no more
+            self._spawn(ended(agent, graph.get(task) if task in graph.ids() else SubTask.parse(task)))
 
     async def _execute(self, robot: str, task: str, seconds: float) -> ExecutionResult:
         """Hand the task to the executor; an exception it raises is a failure with its message."""
