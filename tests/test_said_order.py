@@ -31,7 +31,7 @@ COFFEE_STEPS += ("toggle_off_CoffeeMachine",)
 def test_ordering_words_give_the_parts_in_order(utterance):
     goal = read_goal(utterance)
     parts = [(name, [str(c) for c in conds]) for name, conds in goal.order]
-    assert parts == [("salad", SALAD), ("coffee", COFFEE)]
+    assert parts == [("the salad", SALAD), ("the coffee", COFFEE)]
 
 
 def test_and_leaves_the_order_free(fp1):
@@ -64,3 +64,13 @@ def test_the_llm_path_orders_as_the_embedded_decomposer(fp1, monkeypatch):
     embedded = RecipeDecomposer().decompose("make a salad, then a coffee", fp1)
     assert set(llm.deps) == set(embedded.deps) and set(llm.deps) >= ORDER_EDGES
     assert llm.goal is not None and llm.goal.order == embedded.goal.order
+
+
+def test_commands_keep_their_order_too(fp1):
+    """The bread is sliced (open_Drawer, pickup_Knife, pickup_Bread, slice_Bread), then the
+    apple goes in the fridge: both first steps of that part (open_Fridge, pickup_Apple)
+    wait for slice_Bread, the bread's last step."""
+    result = plan("slice the bread and then put the apple in the fridge", fp1)
+    assert {("slice_Bread", "open_Fridge"), ("slice_Bread", "pickup_Apple")} <= set(result.graph.deps)
+    said = "every step of 'Apple in Fridge' waits for the last steps of 'Bread sliced'"
+    assert f"in the order you said: {said}" in result.notes

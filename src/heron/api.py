@@ -221,7 +221,7 @@ def plan(
         notes.append(f"you asked for {count} of {type_name}; HERON plans one (one {what})")
     parts = [name for name, _ in graph.goal.order] if graph.goal else []
     if parts:
-        waits = (f"every step of the {b} waits for the last steps of the {a}" for a, b in pairwise(parts))
+        waits = (f"every step of {b} waits for the last steps of {a}" for a, b in pairwise(parts))
         notes.append("in the order you said: " + "; ".join(waits))
     estimator = None
     if llm:

@@ -680,18 +680,19 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
 def _said_order(
     reader: _Reader, orders: list[DishOrder], per_dish: list[tuple[list[Condition], list[str]]]
 ) -> tuple[tuple[str, tuple[Condition, ...]], ...]:
-    """The parts in the order said ("a salad, then a coffee"): (name, conditions) per part,
+    """The parts in the order said ("a salad, then a coffee"): (name, conditions) per part
+    (named "the salad", or a command by its conditions, "'Bread sliced'"),
     parts joined by "and" together; empty when no order was said. A dish kept from the
     goal before (a goal change) is in no part: its order stays free."""
     parts: dict[int, tuple[list[str], list[Condition]]] = {}
     for o, (conds, _) in zip(orders, per_dish, strict=True):
         names, kept = parts.setdefault(reader.stage_of.get(id(o), 0), ([], []))
-        names.append(o.name)
+        names.append(f"the {o.name}")
         kept += conds
     for cmd in reader.commands:
         conds = command_conditions(cmd)
         names, kept = parts.setdefault(reader.stage_of.get(id(cmd), 0), ([], []))
-        names.append(" and ".join(map(str, conds)))
+        names.append(f"'{' and '.join(map(str, conds))}'")
         kept += conds
     if len(parts) < 2:
         return ()
