@@ -62,7 +62,8 @@ def test_a_stall_gets_a_re_plan_that_unsticks_it(fp1):
     s.apply(StepReplan(t=0.0, reason="stalled"))
     assert s.stalled() == [] and s.stopped is None
     assert {e.task for e in s.schedule.entries} == set(DURATIONS)
-    assert s.replans[-1].trigger == "stalled"
+    # the test's own install was at the same instant: one re-plan, its trigger combined
+    assert s.replans[-1].trigger == "test+stalled" and len(s.replans) == 2
 
 
 def test_a_stall_a_re_plan_cannot_fix_stops_the_session_with_the_reason(fp1):
@@ -98,7 +99,7 @@ def test_the_console_re_plans_a_stalled_session_and_stores_why(tmp_path):
 
     events, state = asyncio.run(run())
     assert events[-1] == {"t": pytest.approx(events[-1]["t"]), "type": "step_replan", "reason": "stalled"}
-    assert state["replans"][-1]["trigger"] == "stalled"
+    assert state["replans"][-1]["trigger"].split("+")[-1] == "stalled"  # (one re-plan an instant)
 
 
 def test_goal_changes_planned_at_once_in_threads_all_succeed(fp1):
