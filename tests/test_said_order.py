@@ -74,3 +74,14 @@ def test_commands_keep_their_order_too(fp1):
     assert {("slice_Bread", "open_Fridge"), ("slice_Bread", "pickup_Apple")} <= set(result.graph.deps)
     said = "every step of 'Apple in Fridge' waits for the last steps of 'Bread sliced'"
     assert f"in the order you said: {said}" in result.notes
+
+
+def test_and_then_in_a_change_of_mind_comes_after_what_is_wanted(fp1):
+    """During a salad, "and then a coffee" adds the coffee after it: the same edges as
+    "a salad, then a coffee"; "also a coffee" adds it with its order free."""
+    salad = RecipeDecomposer().decompose("make a salad", fp1).goal
+    then = RecipeDecomposer().decompose("and then a coffee", fp1, current=salad)
+    assert [name for name, _ in then.goal.order] == ["the salad", "the coffee"]
+    assert set(then.deps) >= ORDER_EDGES
+    also = RecipeDecomposer().decompose("also a coffee", fp1, current=salad)
+    assert also.goal.order == () and not ORDER_EDGES & set(also.deps)

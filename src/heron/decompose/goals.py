@@ -286,6 +286,8 @@ class _Reader:
         ordered = w.text in data_table("goal_language.yaml")["ordered_joiners"]
         if ordered and (self.dishes or self.commands) and self.stage in self.stage_of.values():
             self.stage += 1  # "a salad, then a coffee": what follows comes after
+        elif ordered and not self.stage_of and self.current is not None:
+            self.stage = 1  # "and then a coffee" in a goal change: after what is wanted already
 
     def _on_dish(self, value: str, w: Word) -> None:
         if self.mode == "remove":
@@ -653,7 +655,7 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
     conditions = [c for conds, _ in per_dish for c in conds] + commands
     items = [i for _, chosen in per_dish for i in chosen]
     excluded = [i for order in orders for i in order.exclude]
-    order = _said_order(reader, orders, per_dish)  # the parts this utterance names, as said
+    parts = _said_parts(reader, orders, per_dish)  # the parts this utterance names, as said
     if current is not None and not reader.dishes:
         conditions = [*[c for c in current.commands if c not in conditions], *conditions]
     if current is not None and reader.dishes and _adds_to_goal(reader.words):
@@ -661,6 +663,9 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         conditions, commands = [*current.conditions, *conditions], [*current.commands, *commands]
         items, excluded = [*current.items, *items], [*current.excluded, *excluded]
         orders = [*(DishOrder(name=d) for d in current.dishes if d not in {o.name for o in orders}), *orders]
+        if reader.stage > 0 and 0 not in reader.stage_of.values():  # "and then a coffee": after the rest
+            before = f"the {' and '.join(current.dishes)}" if current.dishes else f"'{current.words()}'"
+            parts = [(before, current.conditions), *parts]
     conditions = list(dict.fromkeys(conditions))
     _one_place_each(conditions, [o.name for o in orders])
     name = " and ".join(o.name for o in orders) or utterance
@@ -673,17 +678,18 @@ def _assemble(reader: _Reader, utterance: str, current: GoalSpec | None) -> Goal
         dishes=tuple(o.name for o in orders),
         commands=tuple(dict.fromkeys(commands)),
         quantities=tuple(sorted(reader.quantities.items())),
-        order=order,
+        order=tuple(parts) if len(parts) > 1 else (),
     )
 
 
-def _said_order(
+def _said_parts(
     reader: _Reader, orders: list[DishOrder], per_dish: list[tuple[list[Condition], list[str]]]
-) -> tuple[tuple[str, tuple[Condition, ...]], ...]:
+) -> list[tuple[str, tuple[Condition, ...]]]:
     """The parts in the order said ("a salad, then a coffee"): (name, conditions) per part
     (named "the salad", or a command by its conditions, "'Bread sliced'"),
-    parts joined by "and" together; empty when no order was said. A dish kept from the
-    goal before (a goal change) is in no part: its order stays free."""
+    parts joined by "and" together, in the order said. A dish kept from the goal before (a
+    goal change) is in none, unless the change says it comes after it ("and then a
+    coffee": `_assemble` puts the goal before first)."""
     parts: dict[int, tuple[list[str], list[Condition]]] = {}
     for o, (conds, _) in zip(orders, per_dish, strict=True):
         names, kept = parts.setdefault(reader.stage_of.get(id(o), 0), ([], []))
@@ -694,8 +700,4 @@ def _said_order(
         names, kept = parts.setdefault(reader.stage_of.get(id(cmd), 0), ([], []))
         names.append(f"'{' and '.join(map(str, conds))}'")
         kept += conds
-    if len(parts) < 2:
-        return ()
-    return tuple(
-        (" and ".join(names), tuple(dict.fromkeys(conds))) for _, (names, conds) in sorted(parts.items())
-    )
+    return [(" and ".join(names), tuple(dict.fromkeys(conds))) for _, (names, conds) in sorted(parts.items())]
