@@ -81,6 +81,22 @@ def _surfaces(scene: Scene) -> str:
     )
 
 
+def _one_to_open(
+    scene: Scene, type_name: str, holders: list[SceneObject], fetched: dict[str, SceneObject]
+) -> None:
+    """A graph opens each container type once (the world keeps one open/closed state per
+    type): if what it fetches is in two closed containers of that type, one would stay
+    shut (FloorPlan29's pot and bowl in two cabinets). Say so rather than ground it."""
+    ids = {o.id for o in holders if o.id not in _initially_open(scene)}
+    if len(ids) > 1:
+        held = sorted(f for f, o in fetched.items() if ids & set(o.parent_receptacles))
+        raise SceneError(
+            f"the {' and the '.join(held)} are in {len(ids)} different closed {type_name}s "
+            f"({', '.join(sorted(ids))}) in scene {scene.name}; HERON keeps one state per "
+            f"{type_name} (one object per type) and would open only one: choose another kitchen"
+        )
+
+
 def _initially_open(scene: Scene) -> set[str]:
     from heron.data_tables import data_table
     from heron.standins import base_scene_name
@@ -127,17 +143,7 @@ def ground_graph(graph: TaskGraph, scene: Scene, work_area: str | None = None) -
     for type_name in sorted({t.obj for t in graph.tasks if t.verb in ("open", "close")}):
         holders = {p for f in fetched for p in bound[f].parent_receptacles}
         inside = [o for o in scene.of_type(type_name) if o.id in holders]
-        shut = [o for o in inside if o.id not in _initially_open(scene)]
-        if len(shut) > 1:
-            # The world keeps one open/closed state per type: one open step would leave the
-            # other container shut (FloorPlan29's pot and bowl in two cabinets). Say so.
-            ids = {o.id for o in shut}
-            held = sorted(f for f in fetched if ids & set(bound[f].parent_receptacles))
-            raise SceneError(
-                f"the {' and the '.join(held)} are in {len(shut)} different closed {type_name}s "
-                f"({', '.join(sorted(ids))}) in scene {scene.name}; HERON keeps one state per "
-                f"{type_name} (one object per type) and would open only one: choose another kitchen"
-            )
+        _one_to_open(scene, type_name, inside, {f: bound[f] for f in fetched})
         if inside:
             bound[type_name] = min(inside, key=lambda o: (near_wa(o), o.id))
     # Different things put on the same kind of fixture get different instances (two burners).
