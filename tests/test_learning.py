@@ -8,8 +8,8 @@ from heron.agents import Team, default_human, default_robot
 from heron.learning import CalibrationStore, Gaussian, HierarchicalLearner, NullLearner
 
 # Defaults of data/duration_priors.yaml: kind sd 0.45, verb sd 0.4, human agent sd 0.1, noise sd 0.1,
-# slope sd 0.3 about a pivot of 5 s (a person) and 8 s (a robot).
-K, V, A, N, SL = 0.45**2, 0.4**2, 0.1**2, 0.1**2, 0.3**2
+# slope sd 1.0 about a pivot of 5 s (a person) and 8 s (a robot).
+K, V, A, N, SL = 0.45**2, 0.4**2, 0.1**2, 0.1**2, 1.0**2
 S = K + V + A  # prior variance of log(actual / estimate) of a person's manipulation verb at the pivot
 HP, RP = 5.0, 8.0  # estimates at the pivots: the slope's weight log(estimate / pivot) is 0
 
@@ -80,7 +80,7 @@ def test_the_slope_by_hand_a_long_estimate_of_a_flat_time_is_trusted_less():
     total = S + x * x * SL
     post = learner.posterior()
     assert post["slope/human"].mean == pytest.approx(SL * x * y / (total + N), abs=1e-12)
-    assert post["slope/human"].mean == pytest.approx(-0.1016, abs=1e-4)  # negative: flatter than estimated
+    assert post["slope/human"].mean == pytest.approx(-0.5568, abs=1e-4)  # negative: flatter than estimated
     # The same estimate again: the fitted share of y; at the pivot the slope adds nothing;
     # four times the pivot: the slope's move doubles (weight log 4), the rest stays.
     at = {est: math.log(learner.factor("human", "put_in", est)) for est in (2 * HP, HP, 4 * HP)}

@@ -40,9 +40,14 @@ drift_sd:
 #   manipulation verbs (those with a kind factor). 0 = proportional to the estimate;
 #   -1 = the same whatever the estimate (e.g. a carry the estimate counts that the real
 #   task does not take). slope_pivot: a typical manipulation estimate of the kind, s.
+# slope_sd 1.0: the physics model states no uncertainty on how a time scales with its
+#   estimate (mostly the carry), so the prior keeps both natural answers within one
+#   standard deviation, 0 (proportional) and -1 (flat); 0.3 put -1 at 3.3 sd, so the
+#   first observations of short and long estimates could hardly move it (issue 18,
+#   docs/bench_issue18.md, session 11).
 slope_sd:
-  human: 0.3
-  robot: 0.3
+  human: 1.0
+  robot: 1.0
 slope_pivot:
   human: 5.0
   robot: 8.0
