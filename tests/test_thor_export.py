@@ -198,8 +198,9 @@ def test_cli_replays_an_export_and_says_how_to_install_ai2thor(run_cli, tmp_path
     path = tmp_path / "coffee.json"
     code, out, _ = run_cli("export", "make coffee", "--out", path)
     assert code == 0 and "14 controller.step payloads written" in out
-    code, out, _ = run_cli("replay-thor", path, "--controller", "fake", "--speed", "1000")
+    code, out, err = run_cli("replay-thor", path, "--controller", "fake", "--speed", "1000")
     assert code == 0 and "[fake] all 14 actions succeeded and the goal holds" in out
+    assert "14/14" in err  # the progress bar, on stderr
     data = json.loads(path.read_text())
     pick = next(s for s in data["steps"] if s["type"] == "action" and s["step"]["action"] == "PickupObject")
     pick["step"]["objectId"] = "Mug|nowhere"
@@ -208,6 +209,7 @@ def test_cli_replays_an_export_and_says_how_to_install_ai2thor(run_cli, tmp_path
     assert code == 1 and "Mug|nowhere is not in the scene" in out
     code, _, err = run_cli("replay-thor", tmp_path / "missing.json", "--controller", "fake")
     assert code == 2 and "file not found" in err
+    assert "actions" not in err  # refused before any work: no empty progress bar above it
     if importlib.util.find_spec("ai2thor") is None:
         code, _, err = run_cli("replay-thor", path)
         assert code == 2 and "pip install 'heron-hrc[ai2thor]'" in err

@@ -594,15 +594,27 @@ def bench(
 
 @contextlib.contextmanager
 def _progress_bar(what: str, total: int | None = None) -> Iterator[Callable[[int, int], None]]:
-    """A progress bar on stderr; yields the `progress(done, total)` callback that moves it
-    (`total` None: the first call says it)."""
+    """A progress bar on stderr; yields the `progress(done, total)` callback that moves it.
+    `total` None: the bar appears at the first call, which says it (so input that is refused
+    before any work shows no empty bar above its error)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
 
     columns = ("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn())
-    with Progress(*columns, TimeElapsedColumn(), console=Console(stderr=True)) as bar:
-        job = bar.add_task(what, total=total)
-        yield lambda done, of: bar.update(job, completed=done, total=of)
+    bar = Progress(*columns, TimeElapsedColumn(), console=Console(stderr=True))
+    job = bar.add_task(what, total=total)
+    if total is not None:
+        bar.start()
+
+    def move(done: int, of: int) -> None:
+        if not bar.live.is_started:
+            bar.start()
+        bar.update(job, completed=done, total=of)
+
+    try:
+        yield move
+    finally:
+        bar.stop()
 
 
 def _bench_names(
