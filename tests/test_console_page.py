@@ -277,6 +277,26 @@ def check_replan_markers(page) -> None:
         assert left >= right - 0.5, f"re-plan labels {text} and {after} overlap: {labels}"
 
 
+#: The person's next task as the page names it, and the chart's outlined bar for it: its
+#: task, width in px, and whether it is drawn after (so above) the now line.
+NEXT_BAR = """() => { const next = document.getElementById('human-next').textContent;
+  const bars = [...document.querySelectorAll('#gantt rect.next')], line = document.getElementById('now-line');
+  return [next, bars.map(b => [b.dataset.task, b.getBoundingClientRect().width,
+    Boolean(line.compareDocumentPosition(b) & Node.DOCUMENT_POSITION_FOLLOWING)])]; }"""
+
+
+def check_next_bar(page) -> None:
+    """The task the page says is next is outlined on the chart, wide enough to see and above
+    the now line (a two-second pickup starting now once hid beneath it on a phone)."""
+    next_task, bars = page.evaluate(NEXT_BAR)
+    if next_task in ("", "–"):
+        assert bars == []
+        return
+    assert [b[0] for b in bars] == [next_task], bars
+    assert bars[0][1] >= 5.5 and bars[0][2], bars  # 6 px, rounded by the scaled SVG
+    assert "your next task" in page.locator("#legend").inner_text()
+
+
 @pytest.mark.parametrize("viewport", ["desktop", "phone"])
 def test_a_whole_session_in_the_browser(browser, server, viewport):
     from playwright.sync_api import expect
@@ -292,6 +312,7 @@ def test_a_whole_session_in_the_browser(browser, server, viewport):
         check_goal_change(page)
         check_second_goal_change(page)
         check_replan_markers(page)
+        check_next_bar(page)
         no_horizontal_scroll(page)
         touch_targets_ok(page)
         # Every bar is labelled (a truncated label or, when too narrow, its tooltip).

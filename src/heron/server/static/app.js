@@ -291,6 +291,10 @@
       g.push(el("line", { x1: x(v), x2: x(v), y1: top - 4, y2: bottom, stroke: "#e2e2e2" }));
       g.push(el("text", { x: x(v), y: H - 6, "font-size": 11, "text-anchor": "middle", fill: "#555", class: "tick" }, clock(v)));
     }
+    // The now line goes under the bars: a task starting now (the person's next, often a
+    // two-second pickup) would otherwise hide beneath it.
+    const nx = x(t), anchor = nx > W - 70 ? "end" : nx < left + 40 ? "start" : "middle";
+    g.push(el("line", { id: "now-line", x1: nx, x2: nx, y1: 12, y2: bottom, stroke: "var(--now)", "stroke-width": 3 }));
     lanes.forEach((row) => {
       g.push(rowLabel(row, s, narrow));
       const thin = row.id.startsWith("appliance:"), h = thin ? Math.round(barH * 0.45) : barH;
@@ -298,12 +302,10 @@
       parts.filter((p) => p.row === row.id).forEach((p) => {
         if (p.travel > 0) g.push(el("line", { class: "travel", x1: x(p.start - p.travel), x2: x(p.start), y1: y + barH / 2, y2: y + barH / 2,
                                               stroke: "#555", "stroke-width": 3, "stroke-dasharray": "2 3" }));
-        g.push(...bar(p, y, h, x, kinds[p.agent]));
+        g.push(...bar(p, y, h, x, kinds[p.agent], p.kind === "planned" && p.task === s.human.next && p.agent === s.human.id));
       });
     });
     replanClusters(s.replans.slice(1), x).forEach((c) => g.push(replanMarker(c, x, top, bottom)));
-    const nx = x(t), anchor = nx > W - 70 ? "end" : nx < left + 40 ? "start" : "middle";
-    g.push(el("line", { id: "now-line", x1: nx, x2: nx, y1: 12, y2: bottom, stroke: "var(--now)", "stroke-width": 3 }));
     g.push(el("text", { id: "now-label", x: nx + (anchor === "start" ? 4 : anchor === "end" ? -4 : 0), y: 11, "font-size": 11,
                         "font-weight": 700, "text-anchor": anchor }, "now " + clock(t)));
     svg.replaceChildren(...g);
@@ -342,14 +344,16 @@
     return group;
   }
 
-  function bar(p, y, h, x, agentKind) {
+  // Planned bars are at least 6 px wide so a short task is still seen (and tapped) on a
+  // phone; the person's next task is outlined, so "Next: …" can be found on the chart.
+  function bar(p, y, h, x, agentKind, next) {
     const human = agentKind === "human", { task, start, stop, kind, agent } = p;
-    const w = Math.max(2, x(stop) - x(start)), out = [];
+    const w = Math.max(kind === "planned" ? 6 : 2, x(stop) - x(start)), out = [];
     const colour = human ? "var(--human)" : "var(--robot)", pale = human ? "var(--human-pale)" : "var(--robot-pale)";
     const fill = kind === "done" ? (human ? "url(#hatch-human)" : "url(#hatch-robot)") : p.process ? pale : colour;
-    const rect = el("rect", { class: kind + (p.process ? " process" : ""), x: x(start), y, width: w, height: h, rx: 3, fill,
-                              stroke: kind === "running" ? "var(--now)" : colour, "stroke-dasharray": p.process ? "4 2" : "none",
-                              "stroke-width": kind === "running" ? 2.5 : 1, "data-task": task, "data-start": start,
+    const rect = el("rect", { class: kind + (p.process ? " process" : "") + (next ? " next" : ""), x: x(start), y, width: w, height: h,
+                              rx: 3, fill, stroke: kind === "running" || next ? "var(--now)" : colour,
+                              "stroke-dasharray": p.process ? "4 2" : next ? "3 2" : "none", "stroke-width": kind === "running" || next ? 2.5 : 1, "data-task": task, "data-start": start,
                               "data-stop": stop, "data-row": p.row });
     const what = p.process ? " · " + p.process + " on its own (" + (human ? "you are" : "the " + agent + " is") + " free)" : " · " + agent;
     rect.append(el("title", {}, task + what + " · " + clock(start) + "–" + clock(stop) + (kind === "done" ? " (done)" : kind === "running" ? " (under way)" : "")));
