@@ -8,6 +8,7 @@ from itertools import pairwise
 from pathlib import Path
 
 from heron.agents import Team, default_team, load_team
+from heron.dag import Dag
 from heron.data_tables import data_table
 from heron.errors import GraphError, HeronError, ProblemError, SceneError, closest_names
 from heron.estimate import Estimate, Estimator, nobody_can
@@ -86,7 +87,8 @@ def plan_graph(
     """Estimate and schedule a task graph in a scene: the whole pipeline after decomposition.
 
     `human_doing` names the sub-task the human is doing now (the paper observes it with
-    a VLM); it is planned as already running on the first human of the team.
+    a VLM); it is planned as already running on the first human of the team, and every
+    step it waits for as done.
     """
     graph = graph if isinstance(graph, TaskGraph) else load_graph(graph)
     scene = load_scene(scene) if isinstance(scene, str | Path) else scene
@@ -96,29 +98,45 @@ def plan_graph(
     else:
         est = estimator.estimate(graph.reduced(), scene, team)
     problem = est.problem
-    if human_doing:
-        problem = _human_running(problem, graph, human_doing)
+    notes: tuple[str, ...] = ()
+    if human_doing is not None:
+        problem = _human_running(problem, human_doing)
         est = est.replace(problem=problem)
+        if problem.done:
+            notes = (
+                f"{problem.running[0].agent} is doing {problem.running[0].task}, so the steps before it "
+                f"are taken as done: {', '.join(problem.done)}",
+            )
     schedule = solve(problem, solver=solver, time_limit=time_limit)
     if not schedule.has_solution and (why := nobody_can(est, (t.id for t in problem.open_tasks()))):
         schedule = schedule.replace(reason=why)
-    problems = _runs_as_scheduled(graph, scene, est.work_area or work_area, schedule)
-    return Plan(scene=scene.name, graph=graph.reduced(), estimate=est, schedule=schedule, problems=problems)
+    problems = _runs_as_scheduled(graph, scene, est.work_area or work_area, schedule, problem.done)
+    return Plan(
+        scene=scene.name,
+        graph=graph.reduced(),
+        estimate=est,
+        schedule=schedule,
+        problems=problems,
+        notes=notes,
+    )
 
 
 def _runs_as_scheduled(
-    graph: TaskGraph, scene: Scene, work_area: str | None, schedule: Schedule
+    graph: TaskGraph, scene: Scene, work_area: str | None, schedule: Schedule, before: tuple[str, ...] = ()
 ) -> tuple[str, ...]:
     """Play the schedule in the symbolic world (each task starting when scheduled, after what
     has finished by then) and say of each step that could not run there why (a put before
     its pickup, when the graph lacks that dependency; a knife in a drawer nobody opens; a
     step no state allows, such as switching on a Fridge), so that a plan of a hand-written
-    graph never looks valid when it is not."""
+    graph never looks valid when it is not. The `before` steps (before a step the human is
+    doing) have happened before the schedule starts."""
     from heron.world import StepFailed, StepImpossible, World
 
     if not schedule.has_solution:
         return ()
     world = World.initial(scene, work_area)
+    for tid in before:
+        world.finish(graph.get(tid))
     finishing = sorted(schedule.entries, key=lambda e: e.end)
     done, problems = 0, []
     for e in sorted(schedule.entries, key=lambda e: (e.start, e.end)):
@@ -139,25 +157,48 @@ def _runs_as_scheduled(
     return tuple(problems)
 
 
-def _human_running(problem: Problem, graph: TaskGraph, task_name: str) -> Problem:
-    """Mark the human's current action as running (it has just begun)."""
+def _human_running(problem: Problem, task_name: str) -> Problem:
+    """Mark the human's current action as running (it has just begun) and every step
+    before it as done: a person can be doing any step whose predecessors are done, so
+    naming a later step says the steps it waits for are behind them. A step that cannot
+    be under way (the human cannot do it, or a step before it nobody can do) is refused
+    with the steps that could be."""
     tid = SubTask.parse(task_name).id
-    if tid not in graph.ids():
+    ids = [t.id for t in problem.tasks]
+    if tid not in ids:
         raise ProblemError(
             f"--human-doing {task_name!r} is not a sub-task of the plan; closest: "
-            f"{closest_names(task_name, list(graph.ids()))}"
+            f"{closest_names(task_name, ids)}"
         )
     humans = [a.id for a in problem.agents if a.kind == "human"]
     if not humans:
         raise ProblemError("--human-doing needs a human in the team")
-    task = problem.task(tid)
-    if humans[0] not in task.duration:
-        raise ProblemError(f"the human cannot do {tid!r} (no duration for {humans[0]!r})")
-    blocked = [a for a, b in problem.deps if b == tid]
-    if blocked:
-        raise ProblemError(f"the human cannot be doing {tid!r} yet: it waits for {', '.join(blocked)}")
-    running = RunningTask(task=tid, agent=humans[0], remaining=task.duration[humans[0]])
-    return problem.replace(running=(running,))
+    human = humans[0]
+    before = _steps_before(problem)
+
+    def unmet(step: str) -> list[str]:
+        """The steps before `step` that nobody of the team can do, so cannot be done."""
+        return [a for a in ids if a in before[step] and not problem.task(a).duration]
+
+    possible = [t for t in ids if human in problem.task(t).duration and not unmet(t)]
+    could = f"steps {human!r} could be doing: {', '.join(possible) or 'none'}"
+    if human not in problem.task(tid).duration:
+        raise ProblemError(
+            f"{human!r} cannot be doing {tid!r}: it may not do that step (see --explain); {could}"
+        )
+    if blocked := unmet(tid):
+        raise ProblemError(
+            f"{human!r} cannot be doing {tid!r}: it waits for {', '.join(blocked)}, which no agent "
+            f"of the team can do; {could}"
+        )
+    running = RunningTask(task=tid, agent=human, remaining=problem.task(tid).duration[human])
+    done = tuple(t for t in ids if t in before[tid])
+    return problem.replace(done=done, running=(running,))
+
+
+def _steps_before(problem: Problem) -> dict[str, set[str]]:
+    """Per task, every task it waits for, directly or through others."""
+    return Dag([t.id for t in problem.tasks], [(b, a) for a, b in problem.deps]).descendants()
 
 
 def check_utterance(text: str) -> None:

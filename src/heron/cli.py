@@ -241,7 +241,11 @@ def plan(
         str | None, typer.Option("--llm", help="LLM model name (OpenAI-compatible server)")
     ] = None,
     human_doing: Annotated[
-        str | None, typer.Option("--human-doing", help="the sub-task the human is doing now")
+        str | None,
+        typer.Option(
+            "--human-doing",
+            help="the sub-task the human is doing now (the steps before it are taken as done)",
+        ),
     ] = None,
     solver: SolverOpt = "cpsat",
     time_limit: TimeOpt = 10.0,
