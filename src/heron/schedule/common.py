@@ -119,9 +119,10 @@ def fastest_all(problem: Problem) -> dict[str, float]:
 
 
 def lower_bound(problem: Problem, lp: bool = True, lp_seconds: float | None = None) -> float:
-    """The best of three bounds on the makespan.
+    """The best of five bounds on the makespan.
 
-    Critical path with each task's fastest capable agent; average load; and the LP
+    Critical path with each task's fastest capable agent; average load; head-body-tail
+    per group of agents; the work on each unary resource (`resource_bound`); and the LP
     relaxation of the assignment (fractional tasks, the load of every agent that takes
     part, from when it is free, at most the makespan), which sees that human-only work
     piles up on humans. `lp_seconds` limits the LP (out of time it adds nothing).
@@ -148,8 +149,9 @@ def lower_bound(problem: Problem, lp: bool = True, lp_seconds: float | None = No
         tail[tid] = max((work[s] + tail[s] for s in g.successors(tid)), default=0.0)
     head = {tid: finish[tid] - work[tid] for tid in finish}
     hbt = head_body_tail_bound(problem, head, tail, attended, set(ready))
+    unary = resource_bound(problem, head, tail, work)
     lp_value = assignment_lp(problem, seconds=lp_seconds)[0] if lp else 0.0
-    return max(path, load, hbt, lp_value, problem.now)
+    return max(path, load, hbt, unary, lp_value, problem.now)
 
 
 def load_bound(problem: Problem, work: float, free: dict[str, float] | None = None) -> float:
@@ -204,6 +206,27 @@ def head_body_tail_bound(
                 value = key[t] + total / size + least_other
                 if value > best:
                     best = value
+    return best
+
+
+def resource_bound(
+    problem: Problem, head: dict[str, float], tail: dict[str, float], work: dict[str, float]
+) -> float:
+    """A unary resource (the knife) holds its tasks one at a time, whoever does them:
+    those starting after h take h + their work + the least tail among them (and
+    symmetrically from the tails). Egg salad's four 25 s slices after the knife is fetched."""
+    holders: dict[str, list[str]] = {}
+    for task in problem.open_tasks():
+        for res in task.resources:
+            holders.setdefault(res, []).append(task.id)
+    best = 0.0
+    for members in holders.values():
+        for key, other in ((head, tail), (tail, head)):
+            total, least_other = 0.0, float("inf")
+            for t in sorted(members, key=lambda t: key[t], reverse=True):
+                total += work[t]
+                least_other = min(least_other, other[t])
+                best = max(best, key[t] + total + least_other)
     return best
 
 

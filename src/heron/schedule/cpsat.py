@@ -2,10 +2,11 @@
 
 Model: one optional interval per (task, capable agent), exactly one chosen;
 precedence; no overlap per agent; unary resources (an appliance, the knife) shared
-by everyone; availability; done tasks dropped and running tasks fixed. Where an
-agent has travel times, a circuit over its tasks orders them and each arc i -> j
-forces `start_j >= end_i + travel(end_loc_i, start_loc_j)`, so the optimiser picks
-the visiting order (the agent may drive ahead while it waits for a predecessor).
+by everyone, with one interval per task whoever does it; availability; done tasks
+dropped and running tasks fixed. Where an agent has travel times, a circuit over its
+tasks orders them and each arc i -> j forces `start_j >= end_i + travel(end_loc_i,
+start_loc_j)`, so the optimiser picks the visiting order (the agent may drive ahead
+while it waits for a predecessor).
 
 Objective: minimise the makespan; then, with the makespan fixed at its optimum,
 improve balance between humans and robots and reduce agent switches along
@@ -233,8 +234,10 @@ class CpSatScheduler:
         low = cap if whole else ms(lb) - 1
         model.set_makespan_domain(low, min(cap, model.horizon))
         det = self.deterministic
-        budget = min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit) if det else min(
-            TIGHT_CAP, TIGHT_SHARE * (clock.left() - reserve)
+        budget = (
+            min(TIGHT_DET_CAP, TIGHT_SHARE * time_limit)
+            if det
+            else min(TIGHT_CAP, TIGHT_SHARE * (clock.left() - reserve))
         )
         status, solver = model.run(
             budget, 1, self.seed, clock, light=True, deterministic=det, inprocessing=False
@@ -670,17 +673,35 @@ class _Model:
         for n, task in enumerate(self.problem.open_tasks()):
             if n % 64 == 0:
                 self._check_clock()
-            for agent, iv in self._add_options(task).items():
+            options = self._add_options(task)
+            for agent, iv in options.items():
                 held = self.held[task.id, agent]
                 if held == self.dur[task.id, agent]:
                     per_agent[agent].append(iv)
                 elif held > 0:  # an unattended process holds its agent for the start only
                     per_agent[agent].append(self._held_interval(task.id, agent, held))
+            if task.resources:
+                iv = self._task_interval(task.id, options)
                 for res in task.resources:
                     per_resource.setdefault(res, []).append(iv)
         for intervals in (*per_agent.values(), *per_resource.values()):
             if len(intervals) > 1:
                 self.model.add_no_overlap(intervals)
+
+    def _task_interval(self, tid: str, options: dict[str, cp_model.IntervalVar]) -> cp_model.IntervalVar:
+        """`tid`'s one present interval, whoever does it, for the no-overlap of its resources.
+        With an optional interval per option there, CP-SAT does not see that one of them
+        is present, so it cannot add up a resource's work: egg salad's four 25 s slices
+        on the one knife, 3 humans + 3 robots, stopped at 117.68 s with a bound of 47.77 s."""
+        if len(options) == 1:
+            return next(iter(options.values()))
+        m = self.model
+        sizes = [self.dur[tid, a] for a in options]
+        if isinstance(self.end[tid], cp_model.IntVar):  # options of different sizes, or a known pause
+            most = max(sizes) + max((self.pause_ms.get((tid, a), 0) for a in options), default=0)
+            size = m.new_int_var(min(sizes), most, f"size[{tid}]")
+            return m.new_interval_var(self.start[tid], size, self.end[tid], f"task[{tid}]")
+        return m.new_fixed_size_interval_var(self.start[tid], sizes[0], f"task[{tid}]")
 
     def _add_instants(self) -> None:
         """An instant (a task that takes no time, or none of its agent's) is not inside
