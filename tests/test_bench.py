@@ -89,6 +89,29 @@ def test_below_by_the_means_and_paired():
     assert (same["wins"], same["ties"], same["losses"]) == (1, 3, 0)
 
 
+def test_trials_both_methods_failed_are_left_out_of_the_paired_counts():
+    """Both failed twice (left out), we fail where they succeed (a loss), 10 against 11 (a
+    win, -1 s), 12 against 12 (a tie, 0 s): 1 / 1 / 1 of 3, difference -0.5 s over 2 trials."""
+    from heron.metrics import paired
+    from heron.report import grid_table
+    from heron.report import paired as paired_table
+
+    ours = [_r(False, 0, 0, 1, 50.0), _r(False, 0, 0, 1, 9.0), _r(True, 1, 1, 1, 10.0)]
+    ours += [_r(True, 1, 1, 1, 12.0), _r(False, 0, 0, 1, 60.0)]
+    theirs = [_r(False, 0, 0, 1, 40.0), _r(True, 1, 1, 1, 9.0), _r(True, 1, 1, 1, 11.0)]
+    theirs += [_r(True, 1, 1, 1, 12.0), _r(False, 0, 0, 1, 70.0)]
+    p = paired(ours, theirs)
+    assert (p["wins"], p["ties"], p["losses"], p["n"], p["excluded"]) == (1, 1, 1, 3, 2)
+    assert p["both"] == 2 and p["diff"] == pytest.approx(-0.5)
+    text = paired_table({("salad", "heron"): ours, ("salad", "llamar"): theirs}, ["salad"], ["llamar"])
+    assert "| salad | llamar | 1/3 | 2 |" in text
+    assert "not counted (neither wins, ties nor losses): 2." in text
+    cells = {("salad", "1h1r", "paper", 0, "heron"): ours, ("salad", "1h1r", "paper", 0, "llamar"): theirs}
+    grid = grid_table(cells, ["llamar", "heron"])
+    assert "| 1 / 1 / 1 |" in grid and "wins against llamar 1 of 3 trials" in grid
+    assert "not counted (neither wins, ties nor losses): 2." in grid
+
+
 def test_the_team_table_pools_kitchens_and_keeps_trials_paired():
     """By (task, team): kitchen A, HERON 70 / 72 against 80 / 82 (two wins); kitchen B, 100 / 101
     against 100 / 99 (a tie, a loss). Pooled: 2 / 1 / 1, 50 % wins; means 85.75 and 90.25; the

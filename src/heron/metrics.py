@@ -80,22 +80,26 @@ def paired(ours: list[dict], theirs: list[dict]) -> dict:
     """Trial-by-trial (same seed) comparison: wins, and the mean TI difference with a 95 % CI.
 
     A trial counts as our win when we succeed and they fail, or both succeed and our TI
-    is lower; a tie when both fail or both succeed with the same TI (within 1e-6 s); a
-    loss otherwise. The difference is over trials where both succeed (Student's t interval).
+    is lower; a tie when both succeed with the same TI (within 1e-6 s); a loss otherwise.
+    A trial both failed compares nothing: it is `excluded`, not a tie, and `n` counts the
+    others. The difference is over trials where both succeed (Student's t interval).
     """
-    n = min(len(ours), len(theirs))
-    wins = ties = 0
+    pairs = min(len(ours), len(theirs))
+    wins = ties = excluded = 0
     diffs = []
-    for a, b in zip(ours[:n], theirs[:n], strict=True):
+    for a, b in zip(ours[:pairs], theirs[:pairs], strict=True):
         if a["success"] and b["success"]:
             d = a["final_makespan"] - b["final_makespan"]
             diffs.append(d)
             wins += d < -TIE_SECONDS
             ties += abs(d) <= TIE_SECONDS
+        elif a["success"] or b["success"]:
+            wins += a["success"]
         else:
-            wins += a["success"] and not b["success"]
-            ties += not a["success"] and not b["success"]
+            excluded += 1
+    n = pairs - excluded
     out: dict[str, Any] = {"n": n, "wins": wins, "ties": ties, "losses": n - wins - ties, "both": len(diffs)}
+    out["excluded"] = excluded
     out |= {"diff": None, "lo": None, "hi": None}
     if diffs:
         d = mean(diffs)

@@ -69,14 +69,21 @@ def paired(results: dict[tuple[str, str], list[dict]], tasks: list[str], methods
         "| task | method | HERON wins / trials | both succeed | HERON - method TI [95 % CI] |",
         "|---|---|---|---|---|",
     ]
+    excluded = 0
     for t in tasks:
         ours = results.get((t, "heron"), [])
         for m in methods:
             if m == "heron":
                 continue
             p = paired_stats(ours, results.get((t, m), []))
+            excluded += p["excluded"]
             lines.append(f"| {t} | {m} | {p['wins']}/{p['n']} | {p['both']} | {_diff(p)} |")
-    return "\n".join(lines) + "\n"
+    return "\n".join([*lines, "", _excluded(excluded)]) + "\n"
+
+
+def _excluded(count: int) -> str:
+    """What the paired counts leave out: trials both methods failed compare nothing."""
+    return f"Trials both methods failed are not counted (neither wins, ties nor losses): {count}."
 
 
 def _diff(p: dict) -> str:
@@ -132,6 +139,7 @@ def _cell_table(
         count.update(kind for kind, names in zip(("means", "paired"), missed, strict=True) if not names)
         count["wins"] += p["wins"]
         count["trials"] += p["n"]
+        count["excluded"] += p["excluded"]
         count["75"] += bool(p["n"]) and p["wins"] >= 0.75 * p["n"]
         beaten = oracle_beaten(ours, of["oracle"]) if of["oracle"] else []
         row.append(f"{p['wins']} / {p['ties']} / {p['losses']}")
@@ -147,6 +155,7 @@ def _cell_table(
             "paired (over the trials both succeed, HERON's SR no lower); "
             f"wins against llamar {count['wins']} of {count['trials']} trials"
             + (f", at least 75 % in {count['75']} of {len(groups)} cells." if share else "."),
+            _excluded(count["excluded"]),
         ]
     return "\n".join(lines) + "\n"
 
