@@ -2,6 +2,7 @@ import pytest
 
 from heron.errors import SceneError
 from heron.scene import bundled_scene_names, load_scene
+from tests.conftest import EXAMPLES
 
 
 def test_all_thirty_kitchens_are_bundled_and_load():
@@ -103,3 +104,22 @@ def test_an_object_type_ai2thor_lacks_is_kept_with_a_shown_warning(tmp_path, cap
     assert head in warnings[0]
     assert "did you mean Lettuce or LettuceSliced?" in warnings[0]
     assert load_scene("FloorPlan1").unknown_types() == []
+
+
+def test_plan_json_notes_name_an_unknown_object_type(run_cli, tmp_path):
+    """A scene file with a 'Toastr' (a typo of Toaster): `heron plan --json` carries the
+    warning in its notes (it was only logged), and stderr says it once, as a note."""
+    import json
+
+    data = _fp1_data()
+    for o in data["objects"]:
+        if o["type"] == "Toaster":
+            o["type"] = "Toastr"
+    path = tmp_path / "typo.json"
+    path.write_text(json.dumps(data))
+    for args in (["make a salad"], ["--graph", str(EXAMPLES / "salad_graph.json")]):
+        code, out, err = run_cli("plan", *args, "--scene", path, "--json")
+        assert code in (0, 3), err  # the paper's graph meets FloorPlan1's knife in a drawer: 3
+        notes = [n for n in json.loads(out)["notes"] if "'Toastr'" in n]
+        assert len(notes) == 1 and "is not an AI2-THOR type; did you mean Toaster or" in notes[0]
+        assert err.count("'Toastr'") == 1 and "note: scene" in err

@@ -91,19 +91,20 @@ def plan_graph(
     step it waits for as done.
     """
     graph = graph if isinstance(graph, TaskGraph) else load_graph(graph)
-    scene = load_scene(scene) if isinstance(scene, str | Path) else scene
+    scene_notes: list[str] = []
+    scene = load_scene(scene, scene_notes) if isinstance(scene, str | Path) else scene
     team = load_team(team) if isinstance(team, str | Path) else (team or default_team())
     if estimator is None:
         est = estimate(graph, scene, team, work_area)
     else:
         est = estimator.estimate(graph.reduced(), scene, team)
     problem = est.problem
-    notes: tuple[str, ...] = ()
+    notes = tuple(scene_notes)
     if human_doing is not None:
         problem = _human_running(problem, human_doing)
         est = est.replace(problem=problem)
         if problem.done:
-            notes = (
+            notes += (
                 f"{problem.running[0].agent} is doing {problem.running[0].task}, so the steps before it "
                 f"are taken as done: {', '.join(problem.done)}",
             )
@@ -254,8 +255,8 @@ def plan(
     """
     from heron.decompose.recipes import recipes
 
-    scene = _scene(scene, goal, standins)
     notes: list[str] = []
+    scene = _scene(scene, goal, standins, notes)
     graph = decompose(goal, scene, llm=llm, work_area=work_area, notes=notes)
     for type_name, count in graph.goal.quantities if graph.goal else ():
         what = "of each dish" if type_name in recipes() else "object per type"
@@ -309,19 +310,24 @@ def benchmark_scene(name: str, kitchen: str | None = None) -> Scene:
 
 
 def resolve_scene(
-    ref: str, goal: str | None = None, current: GoalSpec | None = None, paths: bool = True
+    ref: str,
+    goal: str | None = None,
+    current: GoalSpec | None = None,
+    paths: bool = True,
+    notes: list[str] | None = None,
 ) -> Scene:
     """A scene by name or path, a benchmark scene `FloorPlanN:task`, or one with stand-ins.
 
     `FloorPlanN+Flour=Bottle` relabels as written; `FloorPlanN+standins` stands in for
     whatever `goal` needs that the kitchen lacks (see `heron.standins`). With `paths`
     False (the console) only bundled names are accepted: no file is ever looked at.
+    `notes` (given) collects what `load_scene` would warn of a scene file.
     """
     from heron.scene import bundled_scene_names
     from heron.standins import SUFFIX, apply_standins, split_name, with_standins
 
     if paths and Path(ref).exists():
-        return load_scene(ref)
+        return load_scene(ref, notes)
     base, chosen = split_name(ref)
     if not paths and base.split(":", 1)[0] not in bundled_scene_names():
         raise SceneError(
@@ -334,7 +340,7 @@ def resolve_scene(
         paper = benchmark_task(task)["scene"]
         scene = benchmark_scene(task, None if kitchen == paper else kitchen)
     else:
-        scene = load_scene(base)
+        scene = load_scene(base, notes)
     if chosen is None:
         if goal is None:
             raise HeronError(f"scene {ref!r}: {SUFFIX} needs a goal to know what to stand in for")
@@ -344,8 +350,11 @@ def resolve_scene(
     return apply_standins(scene, chosen) if chosen else scene
 
 
-def _scene(scene: Scene | str | Path, goal: str | None = None, standins: bool = False) -> Scene:
-    """The scene a call names; `standins` adds the stand-in rule for `goal`."""
+def _scene(
+    scene: Scene | str | Path, goal: str | None = None, standins: bool = False, notes: list[str] | None = None
+) -> Scene:
+    """The scene a call names; `standins` adds the stand-in rule for `goal`; `notes` as
+    in `resolve_scene`."""
     if isinstance(scene, Scene):
         if standins and goal is not None:
             from heron.decompose.recipes import needed_types
@@ -356,7 +365,7 @@ def _scene(scene: Scene | str | Path, goal: str | None = None, standins: bool = 
     ref = str(scene)
     if standins and not ref.endswith("+standins") and not Path(ref).exists():
         ref += "+standins"
-    return resolve_scene(ref, goal=goal)
+    return resolve_scene(ref, goal=goal, notes=notes)
 
 
 def simulate(

@@ -226,16 +226,23 @@ def bundled_scene_names() -> list[str]:
     return sorted(names, key=lambda n: (len(n), n))
 
 
-def load_scene(name_or_path: str | Path) -> Scene:
-    """Load a bundled scene by name (`FloorPlan1`) or a scene JSON file by path."""
+def load_scene(name_or_path: str | Path, notes: list[str] | None = None) -> Scene:
+    """Load a bundled scene by name (`FloorPlan1`) or a scene JSON file by path.
+
+    A file's object types that AI2-THOR does not have (`Scene.unknown_types`) are
+    warned about, or added to `notes` when given (a plan's notes, which `--json` shows)."""
     text = str(name_or_path)
     if text in bundled_scene_names():
         data = read_data_file(Path(str(resources.files("heron.data") / "scenes" / f"{text}.json")))
         label = text
     elif text.endswith((".json", ".yaml", ".yml")) or Path(text).exists():
         scene = scene_from_data(read_data_file(text), text)
-        for note in scene.unknown_types(text):
-            log.warning("warning: %s", note)
+        unknown = scene.unknown_types(text)
+        if notes is not None:
+            notes.extend(unknown)
+        else:
+            for note in unknown:
+                log.warning("warning: %s", note)
         return scene
     else:
         raise SceneError(
