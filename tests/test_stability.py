@@ -70,3 +70,20 @@ def test_the_tolerance_decides_how_much_makespan_stability_may_cost():
     assert {(e.task, e.agent, e.start) for e in kept.entries} == set(all_on_h)
     assert kept.status == "FEASIBLE" and kept.makespan == pytest.approx(30.0)  # not the optimum: no claim
     assert kept.lower_bound == pytest.approx(20.0)
+
+
+def test_console_replans_with_nothing_new_keep_every_task_on_its_agent(fp1):
+    """The console's Session (its config), salad in FloorPlan1: two re-plans one and two
+    seconds in, nothing started, nothing learnt. Without the stability objective the puts
+    of the lettuce and the tomato went from the robot to the person and back."""
+    from heron.agents import default_team
+    from heron.api import decompose
+    from heron.server.live import LIVE_CONFIG
+    from heron.session import Session
+
+    s = Session(scene=fp1, team=default_team(), graph=decompose("make a salad", fp1), config=LIVE_CONFIG)
+    first = {e.task: e.agent for e in s.schedule.entries}
+    for t in (1.0, 2.0):
+        s.step_replan(t)  # a re-plan, nothing else
+        assert {e.task: e.agent for e in s.schedule.entries} == first
+    assert [c.moved for r in s.replans[1:] for c in r.churn] == [0, 0]

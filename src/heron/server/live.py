@@ -58,8 +58,12 @@ from heron.tasks import SubTask, TaskGraph
 
 log = logging.getLogger(__name__)
 MAX_UTTERANCE = 300
+#: A person watches the console's plan, so its re-plans keep their tasks, order and next
+#: start in place when that costs little (`stability`, as method `heron-stable`): without
+#: it, re-plans with nothing new moved the salad's puts between the person and the robot
+#: and back, one re-plan after the other.
 LIVE_CONFIG = SessionConfig(
-    time_limit=0.2, replan_on=("performance", "pause", "resume", "goal_change", "decline")
+    time_limit=0.2, replan_on=("performance", "pause", "resume", "goal_change", "decline"), stability=True
 )
 #: Events the person makes about themselves (the server adds their agent id).
 PERSONAL = ("task_started", "task_done", "pause", "resume", "task_declined", "task_undeclined")
