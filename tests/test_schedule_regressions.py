@@ -10,8 +10,10 @@ import pytest
 
 from heron.problem import Entry, Problem, Schedule, load_problem, schedule_violations
 from heron.schedule import solve, solver_names
-from heron.schedule.common import lower_bound
-from heron.schedule.cpsat import MAX_CIRCUIT_TASKS
+from heron.schedule.common import Clock, lower_bound
+from heron.schedule.cpsat import LIGHT_SHARE, MAX_CIRCUIT_TASKS, _Model
+from heron.schedule.greedy import greedy_entries
+from heron.schedule.ortools_cp import cp_model
 from tests.exact_reference import exact_makespan
 from tests.scenarios import HR, INSTANT_CHAIN
 
@@ -623,3 +625,29 @@ def test_unattended_and_released_variants(case, solver):
     p = Problem.model_validate(data)
     assert exact_makespan(p) == pytest.approx(optimum)
     check(p, optimum, solver, solver in EXACT)
+
+
+def test_a_stalled_light_search_goes_on_with_probing():
+    # chicken 1h1r FloorPlan24 at t = 0 with a slope prior mean of -0.5 (issue 18, session
+    # 12): the light search (no LP, no probing) has the bound at the optimum but not a
+    # schedule that meets it (the one stove's order of the pot's 122 s and the pan's 602 s).
+    # Alone it ended FEASIBLE at 730.9 after 1.0 deterministic seconds (23 wall s); CP-SAT's
+    # default parameters, a different search of the same model, prove the optimum at once.
+    # CpSatScheduler must get there in its deterministic budget, not cut by the wall clock.
+    p = load_problem(DATA / "cpsat_light_stall.json")
+    lb = lower_bound(p, lp=False)
+    reference = _Model(p, [], lb)
+    reference.minimise_lexicographic(1, 1)
+    solver = cp_model.CpSolver()
+    solver.parameters.num_workers = 1
+    solver.parameters.max_deterministic_time = 5.0
+    assert solver.solve(reference.model) == cp_model.OPTIMAL
+    optimum = solver.value(reference.makespan) / 1000
+    # The light search alone, within the share the scheduler gives it, has not proved it.
+    light = _Model(p, greedy_entries(p), lb)
+    light.minimise_lexicographic(1, 1)
+    status, _ = light.run(LIGHT_SHARE * 0.3, 1, 0, Clock(60.0), light=True, deterministic=True)
+    assert status != cp_model.OPTIMAL
+    s = solve(p, "cpsat", time_limit=0.3, reproducible=True)
+    assert s.status == "OPTIMAL" and s.reason is None
+    assert s.makespan == pytest.approx(optimum, abs=1e-3)

@@ -95,6 +95,16 @@ GUARD_REASON = (
 #: optimum) in 2-20 ms, deterministic time <= 0.003 s (2 cores, 2026).
 TIGHT_SHARE, TIGHT_CAP, TIGHT_DET_CAP = 0.2, 0.1, 0.02
 
+#: Small models: the light search (`_Model.run`) gets this share of the budget; if it has
+#: neither proved the optimum nor infeasibility by then, CP-SAT goes on with probing
+#: (PROBING_LEVEL) for the rest, from the light search's best schedule. Over 458 re-plans of
+#: bench trials (ten cells, two duration priors) the light search ended within 0.1 of its
+#: 1.0 deterministic seconds in all but one, which it did not solve in 1.0 either (chicken
+#: 1h1r FloorPlan24 at t = 0 with a slope prior mean of -0.5: the bound at the optimum,
+#: 726.376, the best schedule 730.9 after 23 wall seconds; with probing, optimal in 0.2 s).
+LIGHT_SHARE = 0.05
+PROBING_LEVEL = 1
+
 
 #: Seconds CP-SAT may take to answer `stop_search` on a loaded machine, kept free before
 #: the deadline on models above SMALL_TASKS: a share of the limit, at most the cap (50 x 5
@@ -336,7 +346,10 @@ class CpSatScheduler:
         if small or not secondary:
             # One solve: makespan first by a weight larger than any secondary value can reach.
             scale = model.minimise_lexicographic(self.balance_weight, self.switch_weight)
-            status, solver = model.run(budget, workers, self.seed, clock, light=light, deterministic=det)
+            if small:
+                status, solver = model.run_escalating(budget, workers, self.seed, clock, deterministic=det)
+            else:
+                status, solver = model.run(budget, workers, self.seed, clock, light=light, deterministic=det)
         else:
             model.minimise_makespan()
             scale = 1
@@ -1135,6 +1148,7 @@ class _Model:
         light: bool = False,
         deterministic: bool = False,
         inprocessing: bool = True,
+        probing: int = 0,
     ) -> tuple[Any, cp_model.CpSolver]:
         """Solve within `time_limit` and what `clock` leaves; `presolve=False` for the refinement.
 
@@ -1147,12 +1161,13 @@ class _Model:
         such short searches costs more than it saves (baking: CP-SAT's wall time 13 -> 8 ms,
         the other paper graphs within noise, 2 cores, 2026). CP-SAT's own limit can overrun
         on large models (loading, presolve), so a timer also stops the search at the deadline.
+        `probing`: the probing level of a light search (`run_escalating`).
         """
         solver = cp_model.CpSolver()
         solver.parameters.cp_model_presolve = presolve
         if light:
             solver.parameters.linearization_level = 0
-            solver.parameters.cp_model_probing_level = 0
+            solver.parameters.cp_model_probing_level = probing
             solver.parameters.symmetry_level = 0
         if not inprocessing:
             solver.parameters.use_sat_inprocessing = False
@@ -1176,6 +1191,36 @@ class _Model:
                 guard.cancel()
         if deterministic and status not in (cp_model.OPTIMAL, cp_model.INFEASIBLE):
             self.guard_hit |= solver.deterministic_time < 0.99 * solver.parameters.max_deterministic_time
+        return status, solver
+
+    def run_escalating(
+        self, budget: float, workers: int, seed: int, clock: Clock, deterministic: bool = False
+    ) -> tuple[Any, cp_model.CpSolver]:
+        """Small models: the light search within LIGHT_SHARE of `budget`; unless it proved
+        the optimum or infeasibility, the light search with probing for the rest, hinted
+        with the best schedule so far. Probing costs about 1.4x on the re-plans the light
+        search solves (bench trials, 2 cores), so it comes in only where that search stalls:
+        there the bound is often at the optimum and the light search cannot find a
+        schedule that meets it (the one stove's order of a long and a short heat)."""
+        first = LIGHT_SHARE * budget
+        status, solver = self.run(first, workers, seed, clock, light=True, deterministic=deterministic)
+        if status in (cp_model.OPTIMAL, cp_model.INFEASIBLE, cp_model.MODEL_INVALID) or self.guard_hit:
+            return status, solver
+        used = solver.deterministic_time if deterministic else solver.wall_time
+        rest = budget - used if deterministic else min(budget - used, clock.left() - self.reserve)
+        if rest <= 0:
+            return status, solver
+        if status == cp_model.FEASIBLE:
+            self.add_hints(self.entries(solver))
+        status2, solver2 = self.run(
+            rest, workers, seed, clock, light=True, deterministic=deterministic, probing=PROBING_LEVEL
+        )
+        if status2 in (cp_model.OPTIMAL, cp_model.INFEASIBLE, cp_model.MODEL_INVALID):
+            return status2, solver2
+        if status2 == cp_model.FEASIBLE and (
+            status != cp_model.FEASIBLE or solver2.objective_value <= solver.objective_value
+        ):
+            return status2, solver2
         return status, solver
 
     def entries(self, solver: cp_model.CpSolver) -> list[Entry]:

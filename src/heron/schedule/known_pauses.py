@@ -18,7 +18,7 @@ from typing import Any
 from heron.errors import SolverError
 from heron.problem import Entry, Problem, Schedule
 from heron.schedule.common import Clock, infeasibility_reason, infeasible, lower_bound, retime, span_of
-from heron.schedule.cpsat import CpSatScheduler, KnownPause, _Model
+from heron.schedule.cpsat import SMALL_TASKS, CpSatScheduler, KnownPause, _Model
 from heron.schedule.greedy import greedy_entries
 from heron.schedule.ortools_cp import cp_model
 
@@ -57,9 +57,12 @@ def solve_with_pauses(
     model = _Model(problem, start, bound, pauses=pauses)
     scale = model.minimise_lexicographic(cfg.balance_weight, cfg.switch_weight)
     budget = time_limit if cfg.deterministic else max(0.01, clock.left() - 0.02)
-    status, solver = model.run(
-        budget, cfg.workers, cfg.seed, clock, light=True, deterministic=cfg.deterministic
-    )
+    if len(model.task_ids) <= SMALL_TASKS:  # as CpSatScheduler's one weighted solve
+        status, solver = model.run_escalating(budget, cfg.workers, cfg.seed, clock, cfg.deterministic)
+    else:
+        status, solver = model.run(
+            budget, cfg.workers, cfg.seed, clock, light=True, deterministic=cfg.deterministic
+        )
     if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         entries, label = retime(problem, start), "the starting plan (CP-SAT found none in time)"
     else:
