@@ -5,6 +5,7 @@ import math
 import pytest
 
 from heron.agents import Team, default_human, default_robot
+from heron.data_tables import data_table
 from heron.learning import CalibrationStore, Gaussian, HierarchicalLearner, NullLearner
 
 # Defaults of data/duration_priors.yaml: kind sd 0.45, verb sd 0.4, human agent sd 0.1, noise sd 0.1,
@@ -154,3 +155,22 @@ def test_prior_override_is_used():
         team(), {"verb/robot/pickup": Gaussian(mean=math.log(0.5), sd=0.01)}
     )
     assert learner.factor("robot", "pickup") == pytest.approx(0.5)
+
+
+def test_a_slope_prior_mean_by_hand():
+    """With a prior slope mean m, an estimate e is planned at t = 0 as e x (e / pivot)^m
+    (m = -0.5: sqrt(e x pivot)); cooking is not moved. One observation at twice the pivot
+    then moves the slope from m by its share of what the prior did not predict."""
+    m = -0.5
+    table = {**data_table("duration_priors.yaml"), "slope_mean": {"human": m, "robot": m}}
+    learner = HierarchicalLearner(kinds={"human": "human", "robot": "robot"}, table=table)
+    for est in (2.0, HP, 20.0):
+        assert learner.factor("human", "put_in", est) * est == pytest.approx(math.sqrt(est * HP), abs=1e-12)
+    assert learner.factor("robot", "pickup", 18.0) * 18.0 == pytest.approx(math.sqrt(18.0 * RP), abs=1e-12)
+    assert learner.factor("human", "heat", 4 * HP) == 1.0
+    x, y = math.log(2.0), math.log(0.5)
+    learner.observe("t1", "human", "put_in", 2 * HP, HP)
+    total = S + x * x * SL
+    surprise = y - m * x  # what the prior's -0.5 x log 2 did not predict
+    expected = m + SL * x * surprise / (total + N)
+    assert learner.posterior()["slope/human"].mean == pytest.approx(expected, abs=1e-12)

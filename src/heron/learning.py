@@ -167,7 +167,8 @@ class HierarchicalLearner:
         if parts[0] == "kind":
             return Gaussian(sd=float(self.table["kind_sd"][kind]))
         if parts[0] == "slope":
-            return Gaussian(sd=float(self.table["slope_sd"][kind]))
+            mean = float(self.table["slope_mean"][kind])
+            return Gaussian(mean=mean, sd=float(self.table["slope_sd"][kind]))
         return Gaussian(sd=float(self.table["agent_sd"][kind]))
 
     def observe(self, key: str, agent: str, verb: str, estimate: float, actual: float) -> None:
