@@ -98,10 +98,12 @@ TIGHT_SHARE, TIGHT_CAP, TIGHT_DET_CAP = 0.2, 0.1, 0.02
 #: Small models: the light search (`_Model.run`) gets this share of the budget; if it has
 #: neither proved the optimum nor infeasibility by then, CP-SAT goes on with probing
 #: (PROBING_LEVEL) for the rest, from the light search's best schedule. Over 458 re-plans of
-#: bench trials (ten cells, two duration priors) the light search ended within 0.1 of its
-#: 1.0 deterministic seconds in all but one, which it did not solve in 1.0 either (chicken
-#: 1h1r FloorPlan24 at t = 0 with a slope prior mean of -0.5: the bound at the optimum,
-#: 726.376, the best schedule 730.9 after 23 wall seconds; with probing, optimal in 0.2 s).
+#: bench trials (ten cells, two duration priors) the light search ended within 0.07 of its
+#: 1.0 deterministic seconds in 99 % and within 0.1 in all but one, which it did not solve
+#: in 1.0 either (chicken 1h1r FloorPlan24 at t = 0 with a slope prior mean of -0.5: the
+#: bound at the optimum, 726.376, the best schedule 730.9 after 23 wall seconds; with
+#: probing, optimal in 0.2 s). At 0.1 the stall itself took 3.6-15 wall s on the loaded
+#: machine (the guard cuts at 15); at 0.05, 5 of 225 re-plans go on, to the same makespans.
 LIGHT_SHARE = 0.05
 PROBING_LEVEL = 1
 
@@ -356,12 +358,8 @@ class CpSatScheduler:
             first = budget * (1.0 - self.secondary_share)
             status, solver = model.run(first, workers, self.seed, clock, light=light, deterministic=det)
         if status == cp_model.INFEASIBLE:
-            return infeasible(
-                problem,
-                self.name,
-                "no schedule meets the precedence, availability and resource constraints together",
-                clock.elapsed(),
-            )
+            why = "no schedule meets the precedence, availability and resource constraints together"
+            return infeasible(problem, self.name, why, clock.elapsed())
         if status == cp_model.MODEL_INVALID:
             raise SolverError(f"CP-SAT rejected the model: {model.model.validate()}")
         if status not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
