@@ -53,8 +53,9 @@ slope_pivot:
   robot: 8.0
 # slope_mean: the prior's mean of the slope. 0: the physics model's own claim, a time
 #   proportional to its estimate. -0.5 (an estimate e planned as sqrt(e x pivot) at t = 0)
-#   lowered every method's t = 0 MAPE from 47-57 % to 31-35 %, but LLaMAR-like gained as
-#   much as HERON from it on held-out seeds (issue 18, docs/bench_issue18.md, session 12).
+#   lowered every method's t = 0 MAPE from 47-58 % to 30-36 %, but LLaMAR-like gained as
+#   much as HERON from it on held-out seeds, more on chicken 1h1r and baking 2h2r (-0.25
+#   too on baking 2h2r; issue 18, docs/bench_issue18.md, session 12).
 slope_mean:
   human: 0.0
   robot: 0.0
