@@ -77,3 +77,13 @@ def test_a_step_the_human_may_not_do_is_refused():
 def test_an_empty_step_name_is_refused_not_ignored(run_cli):
     code, _, err = run_cli("plan", "make a salad", "--human-doing", "")
     assert code == 2 and "non-empty" in err
+
+
+def test_an_unknown_step_is_refused_naming_the_plans_steps(run_cli):
+    """A step the plan lacks (no salad has a banana) is refused listing the plan's own
+    sub-tasks, the near names first; it was labelled "closest" even when none was close."""
+    code, _, err = run_cli("plan", "make a salad", "--human-doing", "slice_Banana")
+    assert code == 2 and "'slice_Banana' is not a sub-task of the plan" in err
+    assert "the plan has (any close name first): open_Drawer, pickup_Apple" in err and "(12 in all)" in err
+    code, _, err = run_cli("plan", "make a salad", "--human-doing", "slice_Tomatoe")
+    assert code == 2 and "(any close name first): slice_Tomato, " in err

@@ -168,8 +168,8 @@ def _human_running(problem: Problem, task_name: str) -> Problem:
     ids = [t.id for t in problem.tasks]
     if tid not in ids:
         raise ProblemError(
-            f"--human-doing {task_name!r} is not a sub-task of the plan; closest: "
-            f"{closest_names(task_name, ids)}"
+            f"--human-doing {task_name!r} is not a sub-task of the plan; the plan has "
+            f"(any close name first): {closest_names(task_name, ids)}"
         )
     humans = [a.id for a in problem.agents if a.kind == "human"]
     if not humans:
