@@ -32,10 +32,15 @@ class HandEstimator:
         return Estimate(problem=problem, notes=(), work_area="", locations={})
 
 
-def session(fp1, replan_on=("performance", "pause", "goal_change")) -> Session:
+def hand_session(fp1, **config) -> Session:
+    """The hand-made salad (DURATIONS, DEPS) in FloorPlan1 with the default team, not started."""
     graph = TaskGraph(tasks=tuple(SubTask.parse(t) for t in DURATIONS), deps=DEPS)
-    config = SessionConfig(time_limit=5.0, replan_on=replan_on)
-    s = Session(scene=fp1, team=default_team(), graph=graph, config=config, estimator=HandEstimator())
+    cfg = SessionConfig(time_limit=5.0, **config)
+    return Session(scene=fp1, team=default_team(), graph=graph, config=cfg, estimator=HandEstimator())
+
+
+def session(fp1, replan_on=("performance", "pause", "goal_change")) -> Session:
+    s = hand_session(fp1, replan_on=replan_on)
     s.start("pickup_Tomato", "human", 0.0)
     s.start("pickup_Bowl", "robot", 0.0)
     s.finish("robot", 5.0)
@@ -150,14 +155,7 @@ def test_a_person_finishing_off_plan_replans_and_pulls_the_plan_earlier(fp1):
     1 s). Re-timing alone never moves a task earlier, so the old plan still has the robot
     put the tomato in at 10-18. The re-plan at 4 does it as soon as the robot's bowl is
     picked up: 5-13, makespan 13, and the person's lettuce starts at once (4)."""
-    graph = TaskGraph(tasks=tuple(SubTask.parse(t) for t in DURATIONS), deps=DEPS)
-    s = Session(
-        scene=fp1,
-        team=default_team(),
-        graph=graph,
-        config=SessionConfig(time_limit=5.0),
-        estimator=HandEstimator(),
-    )
+    s = hand_session(fp1)
     s.start("pickup_Tomato", "human", 0.0)
     s.start("pickup_Bowl", "robot", 0.0)
     s.finish("human", 4.0)

@@ -4,14 +4,12 @@ import re
 
 import pytest
 
-from heron.agents import default_team
 from heron.api import simulate
 from heron.events import Replanned
 from heron.replay import check
-from heron.session import Session, SessionConfig
-from heron.tasks import SubTask, TaskGraph
+from heron.session import Session
 from heron.trace import format_trace
-from tests.test_live_retiming import DEPS, DURATIONS, HandEstimator
+from tests.test_live_retiming import hand_session
 
 
 @pytest.fixture
@@ -27,14 +25,7 @@ def run(fp1) -> Session:
     - 24: the robot finishes 2 s late (10 s for 8): a re-plan; at the same instant the human
       pauses: a second re-plan at t = 24, the same re-plan (count 2, 'performance+pause').
     """
-    graph = TaskGraph(tasks=tuple(SubTask.parse(t) for t in DURATIONS), deps=DEPS)
-    s = Session(
-        scene=fp1,
-        team=default_team(),
-        graph=graph,
-        config=SessionConfig(time_limit=5.0),
-        estimator=HandEstimator(),
-    )
+    s = hand_session(fp1)
     assert s.start("pickup_Tomato", "human", 0.0) and s.start("pickup_Bowl", "robot", 0.0)
     s.finish("robot", 5.0)
     assert len(s.replans) == 1

@@ -1196,10 +1196,11 @@ class _Model:
     ) -> tuple[Any, cp_model.CpSolver]:
         """Small models: the light search within LIGHT_SHARE of `budget`; unless it proved
         the optimum or infeasibility, the light search with probing for the rest, hinted
-        with the best schedule so far. Probing costs about 1.4x on the re-plans the light
-        search solves (bench trials, 2 cores), so it comes in only where that search stalls:
-        there the bound is often at the optimum and the light search cannot find a
-        schedule that meets it (the one stove's order of a long and a short heat)."""
+        with the best schedule so far. Probing costs 1.57x on the re-plans the light
+        search solves (225 re-plans of bench trials, `docs/bench_issue18.md`), so it comes
+        in only where that search stalls: there the bound is often at the optimum and the
+        light search cannot find a schedule that meets it (the one stove's order of a long
+        and a short heat)."""
         first = LIGHT_SHARE * budget
         status, solver = self.run(first, workers, seed, clock, light=True, deterministic=deterministic)
         if status in (cp_model.OPTIMAL, cp_model.INFEASIBLE, cp_model.MODEL_INVALID) or self.guard_hit:
